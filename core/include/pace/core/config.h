@@ -1,0 +1,23 @@
+// pace/core/config.h — small checks that config structs' Validate() methods share.
+//
+// Each returns OK or an INVALID_ARGUMENT naming the field and the rule, so that
+//   Status PlannerConfig::Validate() const {
+//     PACE_RETURN_IF_ERROR(CheckPositive("planner.dt_s", dt_s));
+//     ...
+//   }
+// reports "planner.dt_s = -0.1 must be > 0".
+#pragma once
+
+#include <string>
+
+#include "pace/core/status.h"
+
+namespace pace {
+
+Status CheckFinite(const std::string& name, double value);
+Status CheckPositive(const std::string& name, double value);     // finite and > 0
+Status CheckNonNegative(const std::string& name, double value);  // finite and >= 0
+Status CheckInRange(const std::string& name, double value, double lo, double hi);  // finite, lo <= v <= hi
+Status CheckCount(const std::string& name, long long value, long long lo, long long hi);  // integer lo..hi
+
+}  // namespace pace

@@ -1,0 +1,5 @@
+pace_add_test(status_test SOURCES status_test.cpp LIBS pace::core)
+pace_add_test(grid_test SOURCES grid_test.cpp LIBS pace::core)
+pace_add_test(pose_test SOURCES pose_test.cpp LIBS pace::core)
+pace_add_test(instruction_test SOURCES instruction_test.cpp LIBS pace::core)
+pace_add_test(config_test SOURCES config_test.cpp LIBS pace::core)

@@ -1,0 +1,33 @@
+#include "pace/core/config.h"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+
+namespace pace {
+namespace {
+
+TEST(ConfigTest, MessagesNameFieldValueAndRule) {
+  EXPECT_EQ(CheckPositive("planner.dt_s", -0.1).message(), "planner.dt_s = -0.1 must be > 0");
+  EXPECT_EQ(CheckCount("planner.rollouts", 0, 1, 100000).message(), "planner.rollouts = 0 must be in 1..100000");
+  EXPECT_EQ(CheckInRange("lambda", 2.0, 0.0, 1.0).message(), "lambda = 2 must be in [0, 1]");
+}
+
+TEST(ConfigTest, NanNeverPasses) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(CheckFinite("x", nan).ok());
+  EXPECT_FALSE(CheckPositive("x", nan).ok());
+  EXPECT_FALSE(CheckNonNegative("x", nan).ok());
+  EXPECT_FALSE(CheckInRange("x", nan, -1.0, 1.0).ok());
+  EXPECT_FALSE(CheckPositive("x", std::numeric_limits<double>::infinity()).ok());
+}
+
+TEST(ConfigTest, BoundsAreInclusive) {
+  EXPECT_TRUE(CheckInRange("x", 1.0, 0.0, 1.0).ok());
+  EXPECT_TRUE(CheckNonNegative("x", 0.0).ok());
+  EXPECT_FALSE(CheckPositive("x", 0.0).ok());
+  EXPECT_TRUE(CheckCount("n", 5, 5, 5).ok());
+}
+
+}  // namespace
+}  // namespace pace
