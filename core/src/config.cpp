@@ -34,4 +34,27 @@ Status CheckCount(const std::string& name, long long v, long long lo, long long 
   return InvalidArgumentError(m.str());
 }
 
+StatusOr<HostPort> ParseHostPort(const std::string& name, const std::string& value) {
+  const auto bad = [&](const std::string& why) {
+    return InvalidArgumentError(name + " = \"" + value + "\" " + why);
+  };
+  const size_t colon = value.rfind(':');
+  if (colon == std::string::npos) return bad("must be HOST:PORT");
+  std::string host = value.substr(0, colon);
+  const std::string port_text = value.substr(colon + 1);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  } else if (host.find(':') != std::string::npos) {
+    return bad("has an IPv6 host without brackets (write [addr]:port)");
+  }
+  if (host.empty()) return bad("has an empty host");
+  if (port_text.empty() || port_text.size() > 5 ||
+      port_text.find_first_not_of("0123456789") != std::string::npos) {
+    return bad("has a port that is not a number 0..65535");
+  }
+  const int port = std::stoi(port_text);
+  if (port > 65535) return bad("has a port above 65535");
+  return HostPort{host, port};
+}
+
 }  // namespace pace

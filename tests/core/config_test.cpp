@@ -29,5 +29,22 @@ TEST(ConfigTest, BoundsAreInclusive) {
   EXPECT_TRUE(CheckCount("n", 5, 5, 5).ok());
 }
 
+TEST(ConfigTest, ParseHostPort) {
+  StatusOr<HostPort> hp = ParseHostPort("listen", "127.0.0.1:50051");
+  ASSERT_TRUE(hp.ok());
+  EXPECT_EQ(hp->host, "127.0.0.1");
+  EXPECT_EQ(hp->port, 50051);
+  hp = ParseHostPort("listen", "[::1]:0");
+  ASSERT_TRUE(hp.ok());
+  EXPECT_EQ(hp->host, "::1");
+  EXPECT_EQ(hp->port, 0);
+  EXPECT_EQ(ParseHostPort("listen", "localhost").status().message(), "listen = \"localhost\" must be HOST:PORT");
+  EXPECT_EQ(ParseHostPort("listen", "h:70000").status().message(), "listen = \"h:70000\" has a port above 65535");
+  EXPECT_FALSE(ParseHostPort("listen", "h:-1").ok());
+  EXPECT_FALSE(ParseHostPort("listen", ":80").ok());
+  EXPECT_FALSE(ParseHostPort("listen", "::1:80").ok());
+  EXPECT_FALSE(ParseHostPort("listen", "h:99999999999").ok());
+}
+
 }  // namespace
 }  // namespace pace

@@ -20,4 +20,11 @@ Status CheckNonNegative(const std::string& name, double value);  // finite and >
 Status CheckInRange(const std::string& name, double value, double lo, double hi);  // finite, lo <= v <= hi
 Status CheckCount(const std::string& name, long long value, long long lo, long long hi);  // integer lo..hi
 
+// "host:port" or "[v6addr]:port", port 0..65535 (0 = let the OS choose). Names the setting in errors.
+struct HostPort {
+  std::string host;
+  int port = 0;
+};
+StatusOr<HostPort> ParseHostPort(const std::string& name, const std::string& value);
+
 }  // namespace pace

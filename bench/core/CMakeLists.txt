@@ -1,0 +1,5 @@
+if(TARGET pace::proto)
+  add_executable(pace_core_bench core_bench.cpp)
+  target_link_libraries(pace_core_bench PRIVATE pace::core pace::proto benchmark::benchmark benchmark::benchmark_main)
+  pace_warnings(pace_core_bench)
+endif()

@@ -1,0 +1,13 @@
+# pace::client — the robot client library (connect, stream, plan locally) and the command-line tools.
+# Never links torch.
+add_library(pace_client
+  src/config.cpp
+)
+add_library(pace::client ALIAS pace_client)
+target_include_directories(pace_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pace_client PUBLIC pace::core pace::proto)
+pace_warnings(pace_client)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt)
+  add_subdirectory(tools)
+endif()

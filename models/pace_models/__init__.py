@@ -1,0 +1,1 @@
+"""PaceForecaster models: instruction encoding, networks, training and export (PyTorch)."""

@@ -1,0 +1,93 @@
+// pace/planner/costmap.h — the planner's costmap: an occupancy grid inflated by the robot radius.
+//
+// Built from the Level-1 grid alone, or from Level-1 merged with a Level-2 forecast (same raster). The
+// merge keeps every cell Level-1 knows (it is observed) and takes Level-2's class where Level-1 says
+// unknown (REFERENCE section 1: L2 contains L1). Costs per cell, in [0, 1]:
+//   * lethal (1.0): the robot's centre there would put its disc on an occupied cell, i.e. the distance d
+//     from the cell centre to the nearest occupied cell centre is < robot_radius + resolution / 2
+//     (occupied cells are squares; half a cell is the conservative allowance for the square's extent).
+//   * inflation band: for d beyond that, max_inflation_cost * exp(-cost_scaling * (d - lethal distance))
+//     while d - lethal distance < inflation_m, else 0 (the Nav2 inflation-layer shape).
+//   * unknown cells cost max(unknown_cost, inflation); points outside the grid cost outside_cost.
+// Because the map is inflated by the radius, testing the robot's centre is the disc-footprint test.
+//
+//   pace::planner::CostmapConfig cfg;                        // radius 0.3 m
+//   auto map = pace::planner::Costmap::FromGrids(level1, &level2, cfg);
+//   if (!map.ok()) return map.status();
+//   float c = map->CostAt(2.0, 0.5);                         // robot frame of the grids, metres
+//
+// Threading: immutable after construction; concurrent CostAt calls are safe.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "pace/core/grid.h"
+#include "pace/core/status.h"
+
+namespace pace::planner {
+
+inline constexpr float kLethalCost = 1.0f;
+
+struct CostmapConfig {
+  double robot_radius_m = 0.3;     // disc footprint radius; the map is inflated by it
+  double inflation_m = 0.6;        // width of the decaying band beyond the lethal distance
+  double cost_scaling = 5.0;       // decay rate of the band, 1/m
+  double max_inflation_cost = 0.9; // band cost at the lethal boundary; must stay < 1 (not lethal)
+  // Unknown cells are not obstacles: a planner that refused unknown space could never plan past the
+  // 12 m map or round an occluded corner. A small cost makes it prefer known free space when the goal
+  // term is indifferent. 1 would make unknown space lethal (a cautious mode).
+  double unknown_cost = 0.2;
+  // A 10 s horizon at 3 m/s reaches 30 m, past the 12 m map: outside the grid nothing is known, so it
+  // costs what an unknown cell costs by default.
+  double outside_cost = 0.2;
+
+  Status Validate(const std::string& prefix = "costmap") const;
+};
+
+class Costmap {
+ public:
+  Costmap() = default;
+
+  // Level-1 alone (level2 == nullptr) or Level-1 merged with Level-2. Both grids are validated and must
+  // share size and resolution.
+  static StatusOr<Costmap> FromGrids(const OccupancyGrid& level1, const OccupancyGrid* level2,
+                                     const CostmapConfig& config);
+
+  // Cost of the robot-frame point (x, y): the cell's cost or outside_cost. NaN counts as outside.
+  float CostAt(float x, float y) const {
+    const float fc = x * inv_resolution_ + half_width_;
+    const float fr = y * inv_resolution_ + half_height_;
+    if (!(fc >= 0.0f && fr >= 0.0f && fc < width_f_ && fr < height_f_)) return outside_cost_;
+    return costs_[static_cast<size_t>(static_cast<int>(fr)) * width_ + static_cast<int>(fc)];
+  }
+  float CellCost(int row, int col) const { return costs_[static_cast<size_t>(row) * width_ + col]; }
+
+  uint32_t width() const { return width_; }
+  uint32_t height() const { return height_; }
+  float resolution_m() const { return resolution_m_; }
+  float outside_cost() const { return outside_cost_; }
+  bool empty() const { return costs_.empty(); }
+  // The merged classes the costs were computed from.
+  const OccupancyGrid& merged() const { return merged_; }
+
+ private:
+  uint32_t width_ = 0;
+  uint32_t height_ = 0;
+  float resolution_m_ = 0.0f;
+  float inv_resolution_ = 0.0f;
+  float half_width_ = 0.0f;
+  float half_height_ = 0.0f;
+  float width_f_ = 0.0f;
+  float height_f_ = 0.0f;
+  float outside_cost_ = 0.0f;
+  std::vector<float> costs_;
+  OccupancyGrid merged_;
+};
+
+// Exact squared Euclidean distance (in cells) from each cell to the nearest cell with `is_site` set,
+// Felzenszwalb & Huttenlocher, "Distance Transforms of Sampled Functions" (2012), applied to rows then
+// columns. Cells with no site in the grid get +infinity. Exposed for its tests.
+std::vector<float> SquaredDistanceTransform(const std::vector<unsigned char>& is_site, int width, int height);
+
+}  // namespace pace::planner

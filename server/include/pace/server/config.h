@@ -1,0 +1,37 @@
+// pace/server/config.h — pace-server's settings.
+//
+// One plain struct with defaults; filled from command-line flags and an optional config file by the
+// server's loader, then checked once at start by Validate(), whose message names the bad setting.
+//
+//   pace::server::ServerConfig config;          // defaults: loopback, the shipped model
+//   config.listen = "0.0.0.0:50051";
+//   PACE_RETURN_IF_ERROR(config.Validate());
+//
+// Threading: a value type; read-only once the server starts.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "pace/core/status.h"
+
+namespace pace::server {
+
+inline constexpr int kDefaultPort = 50051;         // gRPC: Forecaster, Language, Fleet, health, reflection
+inline constexpr int kDefaultMetricsPort = 9464;   // Prometheus text format over HTTP
+
+struct ServerConfig {
+  std::string listen = "127.0.0.1:50051";          // gRPC address, HOST:PORT (port 0 = OS chooses)
+  std::string metrics_listen = "127.0.0.1:9464";   // metrics address, HOST:PORT; empty = no metrics
+  std::string model_path = "models/weights/compact";  // directory of the exported model
+  int max_batch_size = 8;                          // most requests run in one forward pass
+  double max_queue_delay_ms = 2.0;                 // longest a request waits for its batch to fill
+  int queue_capacity = 64;                         // queued requests beyond this get RESOURCE_EXHAUSTED
+  int intra_op_threads = 2;                        // libtorch intra-op threads for inference
+  int64_t max_message_bytes = 4 * 1024 * 1024;     // larger requests are refused by gRPC
+  double shutdown_grace_s = 5.0;                   // time allowed for in-flight work on SIGTERM
+
+  Status Validate() const;
+};
+
+}  // namespace pace::server

@@ -1,0 +1,27 @@
+#include "pace/server/config.h"
+
+#include "pace/core/config.h"
+
+namespace pace::server {
+
+Status ServerConfig::Validate() const {
+  {
+    StatusOr<HostPort> hp = ParseHostPort("listen", listen);
+    if (!hp.ok()) return hp.status();
+  }
+  if (!metrics_listen.empty()) {
+    StatusOr<HostPort> hp = ParseHostPort("metrics_listen", metrics_listen);
+    if (!hp.ok()) return hp.status();
+  }
+  if (model_path.empty()) return InvalidArgumentError("model_path is empty");
+  PACE_RETURN_IF_ERROR(CheckCount("max_batch_size", max_batch_size, 1, 256));
+  PACE_RETURN_IF_ERROR(CheckInRange("max_queue_delay_ms", max_queue_delay_ms, 0.0, 1000.0));
+  PACE_RETURN_IF_ERROR(CheckCount("queue_capacity", queue_capacity, 1, 1 << 20));
+  PACE_RETURN_IF_ERROR(CheckCount("intra_op_threads", intra_op_threads, 1, 256));
+  // A standard forecast request is about 58 KB; 64 KB is the smallest limit that admits one.
+  PACE_RETURN_IF_ERROR(CheckCount("max_message_bytes", max_message_bytes, 64 * 1024, 1LL << 30));
+  PACE_RETURN_IF_ERROR(CheckInRange("shutdown_grace_s", shutdown_grace_s, 0.0, 600.0));
+  return Status::Ok();
+}
+
+}  // namespace pace::server
