@@ -22,6 +22,8 @@ option(PACE_BUILD_SERVICE "Build proto/, server/, client/ (needs gRPC and protob
 option(PACE_BUILD_MODELS "Build the libtorch inference runtime in models/" ON)
 option(PACE_BUILD_TESTS "Build the tests" ON)
 option(PACE_BUILD_BENCH "Build the benchmarks" ON)
+set(PACE_EXCLUDE_MODULES "" CACHE STRING
+    "Module folders to leave out of the build, e.g. \"sim;planner\" (to build part of a tree in progress)")
 set(PACE_PYTHON "/usr/bin/python3" CACHE FILEPATH
     "Python interpreter that imports torch and numpy (Debian's, not the first python3 on PATH)")
 
@@ -63,14 +65,14 @@ endif()
 # Dependencies point one way: core <- sim, planner, language <- models <- server; client links
 # planner and proto, never torch.
 foreach(module core sim planner language models)
-  if(EXISTS ${CMAKE_SOURCE_DIR}/${module}/CMakeLists.txt)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/${module}/CMakeLists.txt AND NOT module IN_LIST PACE_EXCLUDE_MODULES)
     add_subdirectory(${module})
   endif()
 endforeach()
 if(PACE_BUILD_SERVICE)
   add_subdirectory(proto)
   foreach(module server client)
-    if(EXISTS ${CMAKE_SOURCE_DIR}/${module}/CMakeLists.txt)
+    if(EXISTS ${CMAKE_SOURCE_DIR}/${module}/CMakeLists.txt AND NOT module IN_LIST PACE_EXCLUDE_MODULES)
       add_subdirectory(${module})
     endif()
   endforeach()

@@ -6,3 +6,12 @@ add_test(NAME python.encoding
          COMMAND ${PACE_PYTHON} -m unittest -v tests.models.test_encoding
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(python.encoding PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_SOURCE_DIR}/models")
+
+if(PACE_BUILD_MODELS)
+  # Export round trip: Python exports a random model with golden outputs, the C++ runtime must agree.
+  add_test(NAME models.make_test_model
+           COMMAND ${PACE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/make_test_model.py --out ${CMAKE_BINARY_DIR}/test_model)
+  set_tests_properties(models.make_test_model PROPERTIES FIXTURES_SETUP test_model TIMEOUT 300)
+  pace_add_test(runtime_test SOURCES runtime_test.cpp LIBS pace::models
+                PROPERTIES FIXTURES_REQUIRED test_model)
+endif()

@@ -11,10 +11,7 @@
 namespace pace::models {
 namespace {
 
-std::string SourceDir() {
-  const char* dir = std::getenv("PACE_SOURCE_DIR");
-  return dir ? dir : ".";
-}
+std::string SourceDir() { return PACE_SOURCE_DIR; }
 
 TEST(EncodingTest, LayoutConstants) {
   // 3 slots x (3 direction + 6 severity + 3 distance) = 36.
@@ -26,7 +23,7 @@ TEST(EncodingTest, LayoutConstants) {
 
 TEST(EncodingTest, SharedVectors) {
   std::ifstream f(SourceDir() + "/models/encoding_vectors.json");
-  ASSERT_TRUE(f) << "cannot open models/encoding_vectors.json (PACE_SOURCE_DIR=" << SourceDir() << ")";
+  ASSERT_TRUE(f) << "cannot open models/encoding_vectors.json (source dir " << SourceDir() << ")";
   nlohmann::json doc = nlohmann::json::parse(f);
   ASSERT_EQ(doc["encoding_size"].get<int>(), kEncodingSize);
   ASSERT_GE(doc["cases"].size(), 5u);

@@ -1,0 +1,95 @@
+// pace/models/runtime.h — runs the exported forecaster (TorchScript) from C++.
+//
+// Loads a model directory written by `python3 -m pace_models.export` (model.json + forecaster.ts, and
+// forecaster_bf16.ts for the bf16 path), validates requests, and runs a whole batch in one forward pass.
+//
+//   pace::models::RuntimeOptions options;
+//   options.model_dir = "models/weights/compact";
+//   auto runtime = pace::models::ForecasterRuntime::Load(options);
+//   if (!runtime.ok()) return runtime.status();
+//   pace::models::ForecastInput in{level1, instructions};
+//   pace::StatusOr<std::vector<pace::Forecast>> out = (*runtime)->Run({in});
+//
+// Threading: Load() once; Run() may be called from any thread (calls are serialised internally: batching,
+// not concurrent forward passes, is how throughput is gained). libtorch's intra-op thread count is a
+// process-wide setting: the last Load() sets it.
+#pragma once
+
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "pace/core/forecast.h"
+#include "pace/core/grid.h"
+#include "pace/core/instruction.h"
+#include "pace/core/status.h"
+
+namespace pace::models {
+
+enum class Precision { kAuto, kFloat32, kBFloat16 };
+
+struct RuntimeOptions {
+  std::string model_dir = "models/weights/compact";  // directory with model.json and forecaster*.ts
+  int intra_op_threads = 2;       // libtorch intra-op threads (process-wide)
+  Precision precision = Precision::kAuto;  // kAuto: bf16 when the CPU has AVX-512 BF16 or AMX, else fp32
+  bool with_confidence = true;    // fill Forecast::cell_confidence
+  int warmup_batches = 1;         // forward passes at load time, so the first request is not slow
+
+  Status Validate() const;
+};
+
+struct ModelInfo {
+  std::string name;           // e.g. "compact"
+  std::string version;        // e.g. "1"
+  std::string model_version;  // "name/version", stamped on every forecast
+  std::string precision;      // "fp32" or "bf16": what Run() uses
+  long long parameters = 0;
+  std::string metadata_json;  // model.json as written by the export
+};
+
+struct ForecastInput {
+  OccupancyGrid level1;                  // 240 x 240 at 0.1 m, robot frame
+  std::vector<Instruction> instructions; // at most 3, complete
+};
+
+class ForecasterRuntime {
+ public:
+  static StatusOr<std::unique_ptr<ForecasterRuntime>> Load(const RuntimeOptions& options);
+  ~ForecasterRuntime();
+  ForecasterRuntime(const ForecasterRuntime&) = delete;
+  ForecasterRuntime& operator=(const ForecasterRuntime&) = delete;
+
+  // The checks Run() applies to each input: grid shape 240 x 240, resolution 0.1 m, cell values,
+  // instructions (count, ranges, completeness). The message names the problem.
+  static Status ValidateInput(const ForecastInput& input);
+
+  // One forward pass for the whole batch (1..kMaxBatch inputs). Fails as a whole if any input is invalid,
+  // naming its index; callers that batch for many clients validate each request first.
+  StatusOr<std::vector<Forecast>> Run(const std::vector<ForecastInput>& batch) const;
+
+  const ModelInfo& info() const { return info_; }
+
+  static constexpr int kMaxBatch = 256;
+
+ private:
+  struct Impl;
+  explicit ForecasterRuntime(std::unique_ptr<Impl> impl, ModelInfo info);
+  std::unique_ptr<Impl> impl_;
+  ModelInfo info_;
+  mutable std::mutex mu_;
+};
+
+// Sub-cell peak of a row-major heatmap (height x width): the peak cell refined by a parabola through it and
+// its two neighbours along each axis, returned in the robot frame (metres) with the peak value.
+// Mirrors pace_models.dataset.heatmap_peak_m.
+struct HeatmapPeak {
+  Eigen::Vector2d point_m{0.0, 0.0};
+  float value = 0.0f;
+};
+HeatmapPeak FindHeatmapPeak(const float* heatmap, int width, int height, float resolution_m);
+
+// Whether this CPU has bf16 matrix support (AVX-512 BF16 or AMX), read from /proc/cpuinfo.
+bool CpuHasBf16();
+
+}  // namespace pace::models

@@ -1,0 +1,117 @@
+"""Exports a trained forecaster for serving.
+
+  /usr/bin/python3 -m pace_models.export --checkpoint RUN/best.pt --data DATA --out models/weights/compact \
+      [--version 1] [--metrics RUN/eval/metrics.json]
+
+Writes OUT/weights.pt (the canonical artifact: state dict + config + encoding layout + data manifest hash),
+OUT/forecaster.ts (TorchScript of the serving graph, traced and frozen with the local torch so that
+Debian's libtorch 1.13 loads it) and OUT/model.json (metadata the C++ runtime reads: name, version, config,
+encoding layout, input/output contract, training data, metrics).
+A checkpoint trained elsewhere (e.g. with a newer torch on a GPU machine) is exported here from its state
+dict, so the TorchScript always matches the runtime's libtorch.
+"""
+import argparse
+import datetime
+import json
+import os
+import sys
+
+import numpy as np
+import torch
+
+from . import dataset, encoding, networks
+
+
+def encoding_layout():
+    return {"slots": encoding.SLOTS, "slot_size": encoding.SLOT_SIZE, "size": encoding.ENCODING_SIZE,
+            "groups": [{"name": "direction", "offset": encoding.DIRECTION_OFFSET, "size": encoding.DIRECTION_SIZE,
+                        "values": ["straight", "left", "right"]},
+                       {"name": "severity", "offset": encoding.SEVERITY_OFFSET, "size": encoding.SEVERITY_SIZE,
+                        "values": [1, 2, 3, 4, 5, 6]},
+                       {"name": "distance", "offset": encoding.DISTANCE_OFFSET, "size": encoding.DISTANCE_SIZE,
+                        "values": ["short", "medium", "long"]}]}
+
+
+def load_model(checkpoint):
+    ck = torch.load(checkpoint, map_location="cpu")
+    cfg = networks.NetConfig.from_json(ck["config"])
+    model = networks.Forecaster(cfg)
+    state = {k: v.float() if v.is_floating_point() else v for k, v in ck["model"].items()}
+    model.load_state_dict(state)
+    model.eval()
+    return model, cfg, ck
+
+
+def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
+    model, cfg, ck = load_model(checkpoint)
+    os.makedirs(out, exist_ok=True)
+    name = name or cfg.name
+    data_hash = dataset.manifest_hash(data_dir) if data_dir else ck.get("data_manifest_sha256", "")
+    # The canonical artifact in fp16 (half the bytes; load_model widens it back to fp32).
+    half = {k: v.half() if v.is_floating_point() else v for k, v in model.state_dict().items()}
+    torch.save({"model": half, "config": cfg.to_json(), "encoding": encoding_layout(),
+                "data_manifest_sha256": data_hash}, os.path.join(out, "weights.pt"))
+
+    # channels_last weights let oneDNN pick its fast convolution kernels (measured 1.4x on fp32).
+    serving = networks.ExportedForecaster(model.to(memory_format=torch.channels_last)).eval()
+    example = (torch.zeros(1, networks.GRID, networks.GRID, dtype=torch.int8), torch.zeros(1, encoding.ENCODING_SIZE))
+    with torch.no_grad():
+        traced = torch.jit.trace(serving, example, check_trace=False)
+        frozen = torch.jit.freeze(traced)
+    frozen.save(os.path.join(out, "forecaster.ts"))
+    # A bf16 variant for CPUs with AVX-512 BF16 / AMX: weights and activations in bf16, outputs in fp32.
+    # Traced under CPU autocast, which records its casts in the graph (pure-bf16 weights hit a libtorch 1.13
+    # ConvTranspose2d bug; autocast keeps that op's inputs consistent).
+    with torch.no_grad(), torch.autocast(device_type="cpu", dtype=torch.bfloat16):
+        frozen_bf16 = torch.jit.freeze(torch.jit.trace(serving, example, check_trace=False))
+    frozen_bf16.save(os.path.join(out, "forecaster_bf16.ts"))
+
+    # Check the saved graph against eager on a batch of 2 (also proves the batch dimension is free).
+    rng = np.random.default_rng(0)
+    l1 = torch.from_numpy(rng.integers(-1, 2, size=(2, networks.GRID, networks.GRID)).astype(np.int8))
+    enc = torch.from_numpy(encoding.encode_batch(np.array([[[3, 2, 1], [0, 0, 0], [0, 0, 0]],
+                                                           [[2, 4, 3], [1, 6, 2], [0, 0, 0]]])))
+    loaded = torch.jit.load(os.path.join(out, "forecaster.ts"))
+    with torch.no_grad():
+        a = serving(l1, enc)
+        b = loaded(l1, enc)
+    max_diff = max(float((x.float() - y.float()).abs().max()) for x, y in zip(a[1:], b[1:]))
+    if max_diff > 1e-4:
+        raise RuntimeError(f"exported graph differs from eager by {max_diff}")
+
+    meta = {
+        "name": name, "version": str(version), "model_version": f"{name}/{version}",
+        "created_utc": datetime.datetime.utcnow().replace(microsecond=0).isoformat() + "Z",
+        "torch": torch.__version__, "config": cfg.to_json(), "parameters": networks.count_parameters(model),
+        "encoding": encoding_layout(),
+        "input": {"level1": "int8 (B, 240, 240), -1/0/1, robot frame, core/grid.h raster",
+                  "encoding": f"float32 (B, {encoding.ENCODING_SIZE})"},
+        "output": {"level2": "int8 (B, 240, 240)", "confidence": "float32 (B, 240, 240)",
+                   "heatmap": "float32 (B, 240, 240), 0..1"},
+        "grid": {"width": networks.GRID, "height": networks.GRID, "resolution_m": dataset.RESOLUTION_M},
+        "training": {"data_manifest_sha256": data_hash, "state": ck.get("state", {}),
+                     "run": ck.get("args", {})},
+        "metrics": metrics or {},
+    }
+    with open(os.path.join(out, "model.json"), "w") as f:
+        json.dump(meta, f, indent=2, sort_keys=True)
+    return meta
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--checkpoint", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--version", default="1")
+    ap.add_argument("--name", default=None, help="model name (default: the config name)")
+    ap.add_argument("--data", default=None, help="the training data directory (its manifest hash is recorded)")
+    ap.add_argument("--metrics", default=None, help="a metrics.json (from pace-eval-forecast) to embed")
+    args = ap.parse_args(argv)
+    metrics = json.load(open(args.metrics)) if args.metrics else None
+    meta = export(args.checkpoint, args.out, args.version, args.data, metrics, args.name)
+    print(f"exported {meta['model_version']} ({meta['parameters']} parameters) to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,231 @@
+"""The forecaster's networks: a map U-Net and a subgoal U-Net, both FiLM-conditioned on the instructions.
+
+Paper (section IV): 4 encoder + 4 decoder stages, widths {32, 64, 128, 256}, 512-channel bottleneck, skip
+connections at each scale, FiLM from the instruction embedding on the spatial features. The map network
+takes Level-1 (one-hot, 3 channels) and outputs Level-2 logits; the subgoal network takes the predicted
+Level-2 (class probabilities) and outputs a heatmap of G2. Both are trained jointly.
+
+Two configurations share this code (see CONFIGS):
+  paper   exactly the paper's widths at 240 x 240 (10.6 GMAC per network).
+  compact half the widths, and a stride-2 stem after padding 240 -> 256, so the U-Net runs at 128 x 128
+          (about 0.8 GMAC per network, 13x cheaper); an up-conv head returns to 256 and the output is
+          cropped back to 240. Input and output stay 240 x 240 at 0.1 m.
+
+Class channels everywhere: 0 = unknown (-1), 1 = free (0), 2 = occupied (1), i.e. channel = cell value + 1.
+"""
+import dataclasses
+import json
+
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+from . import encoding
+
+NUM_CLASSES = 3
+GRID = 240
+
+
+@dataclasses.dataclass
+class NetConfig:
+    name: str
+    widths: tuple = (32, 64, 128, 256)
+    bottleneck: int = 512
+    stem_stride: int = 1      # 2: stride-2 stem, U-Net at half resolution
+    pad_to: int = 240         # input padded (with "unknown") to this size before the stem
+    embed_dim: int = 128      # instruction embedding width
+    heatmap_sigma_cells: float = 5.0  # Gaussian target for G2, standard deviation in 0.1 m cells
+
+    def to_json(self):
+        d = dataclasses.asdict(self)
+        d["widths"] = list(self.widths)
+        return d
+
+    @staticmethod
+    def from_json(d):
+        d = dict(d)
+        d["widths"] = tuple(d["widths"])
+        return NetConfig(**d)
+
+
+CONFIGS = {
+    "paper": NetConfig(name="paper"),
+    "compact": NetConfig(name="compact", widths=(16, 32, 64, 128), bottleneck=256, stem_stride=2, pad_to=256),
+}
+
+
+class InstructionEmbedding(nn.Module):
+    """Maps the 36-float one-hot encoding to an embedding; the all-zero vector is the null instruction."""
+
+    def __init__(self, dim):
+        super().__init__()
+        self.net = nn.Sequential(nn.Linear(encoding.ENCODING_SIZE, dim), nn.SiLU(), nn.Linear(dim, dim), nn.SiLU())
+
+    def forward(self, e):
+        return self.net(e)
+
+
+class FiLM(nn.Module):
+    """Feature-wise linear modulation (Perez et al. 2018): x * (1 + gamma(e)) + beta(e), per channel.
+
+    Initialised to the identity (gamma = beta = 0), so conditioning is learned from a working U-Net.
+    """
+
+    def __init__(self, embed_dim, channels):
+        super().__init__()
+        self.proj = nn.Linear(embed_dim, 2 * channels)
+        nn.init.zeros_(self.proj.weight)
+        nn.init.zeros_(self.proj.bias)
+
+    def forward(self, x, emb):
+        gamma, beta = self.proj(emb).unsqueeze(-1).unsqueeze(-1).chunk(2, dim=1)
+        return x * (1.0 + gamma) + beta
+
+
+class ConvBlock(nn.Module):
+    """Two 3x3 conv + BatchNorm + ReLU, then FiLM."""
+
+    def __init__(self, cin, cout, embed_dim):
+        super().__init__()
+        self.conv = nn.Sequential(
+            nn.Conv2d(cin, cout, 3, padding=1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True),
+            nn.Conv2d(cout, cout, 3, padding=1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+        self.film = FiLM(embed_dim, cout)
+
+    def forward(self, x, emb):
+        return self.film(self.conv(x), emb)
+
+
+class UpConv(nn.Module):
+    """2x nearest upsampling and a 3x3 convolution: the decoder's "up-conv".
+
+    Used instead of ConvTranspose2d, whose bf16 path in libtorch 1.13's TorchScript runtime fails (it treats
+    the transposed weight as a regular one), so that one architecture serves fp32 and bf16 alike.
+    """
+
+    def __init__(self, cin, cout):
+        super().__init__()
+        self.conv = nn.Conv2d(cin, cout, 3, padding=1)
+
+    def forward(self, x):
+        return self.conv(F.interpolate(x, scale_factor=2.0, mode="nearest"))
+
+
+class FilmUNet(nn.Module):
+    """U-Net with FiLM on every encoder and decoder block."""
+
+    def __init__(self, cfg: NetConfig, in_channels, out_channels):
+        super().__init__()
+        self.cfg = cfg
+        w = list(cfg.widths)
+        e = cfg.embed_dim
+        self.embed = InstructionEmbedding(e)
+        if cfg.stem_stride == 2:
+            self.stem = nn.Sequential(nn.Conv2d(in_channels, w[0], 3, stride=2, padding=1, bias=False),
+                                      nn.BatchNorm2d(w[0]), nn.ReLU(inplace=True))
+            first_in = w[0]
+        else:
+            self.stem = nn.Identity()
+            first_in = in_channels
+        self.enc = nn.ModuleList()
+        cin = first_in
+        for c in w:
+            self.enc.append(ConvBlock(cin, c, e))
+            cin = c
+        self.bottleneck = ConvBlock(w[-1], cfg.bottleneck, e)
+        self.up = nn.ModuleList()
+        self.dec = nn.ModuleList()
+        cin = cfg.bottleneck
+        for c in reversed(w):
+            self.up.append(UpConv(cin, c))
+            self.dec.append(ConvBlock(2 * c, c, e))
+            cin = c
+        if cfg.stem_stride == 2:
+            self.head = nn.Sequential(UpConv(w[0], w[0]), nn.ReLU(inplace=True), nn.Conv2d(w[0], out_channels, 1))
+        else:
+            self.head = nn.Conv2d(w[0], out_channels, 1)
+
+    def output_conv(self):
+        """The final 1x1 convolution (its bias sets the initial output level)."""
+        return self.head[-1] if isinstance(self.head, nn.Sequential) else self.head
+
+    def forward(self, x, enc):
+        emb = self.embed(enc)
+        x = self.stem(x)
+        skips = []
+        for block in self.enc:
+            x = block(x, emb)
+            skips.append(x)
+            x = F.max_pool2d(x, 2)
+        x = self.bottleneck(x, emb)
+        for up, block, skip in zip(self.up, self.dec, reversed(skips)):
+            x = block(torch.cat([up(x), skip], dim=1), emb)
+        return self.head(x)
+
+
+def one_hot_grid(cells):
+    """int8/int64 grid (B, H, W) with values -1/0/1 -> float one-hot (B, 3, H, W)."""
+    idx = (cells.long() + 1).clamp(0, NUM_CLASSES - 1)
+    return F.one_hot(idx, NUM_CLASSES).permute(0, 3, 1, 2).float()
+
+
+class Forecaster(nn.Module):
+    """Level-1 + instruction encoding -> Level-2 logits and the G2 heatmap logits, both (B, ., 240, 240)."""
+
+    def __init__(self, cfg: NetConfig):
+        super().__init__()
+        self.cfg = cfg
+        self.map_net = FilmUNet(cfg, NUM_CLASSES, NUM_CLASSES)
+        self.subgoal_net = FilmUNet(cfg, NUM_CLASSES, 1)
+        self.pad = (cfg.pad_to - GRID) // 2
+
+    def _pad(self, x, unknown_fill):
+        if self.pad == 0:
+            return x
+        p = self.pad
+        x = F.pad(x, (p, p, p, p))
+        if unknown_fill:
+            # Padding is unknown space: set the unknown channel of the border to 1.
+            mask = torch.ones_like(x[:, :1])
+            mask[:, :, p:-p, p:-p] = 0
+            x = torch.cat([x[:, :1] + mask, x[:, 1:]], dim=1)
+        return x
+
+    def _crop(self, x):
+        if self.pad == 0:
+            return x
+        p = self.pad
+        return x[:, :, p:-p, p:-p]
+
+    def forward(self, level1_onehot, enc):
+        map_logits = self._crop(self.map_net(self._pad(level1_onehot, True), enc))
+        probs = torch.softmax(map_logits.float(), dim=1)
+        heat_logits = self._crop(self.subgoal_net(self._pad(probs, True), enc))
+        return map_logits, heat_logits[:, 0]
+
+
+class ExportedForecaster(nn.Module):
+    """The serving graph: raw int8 Level-1 and the encoding in; classes, confidence and heatmap out.
+
+    forward(level1: int8 (B, 240, 240), enc: float (B, 36)) ->
+        level2: int8 (B, 240, 240) values -1/0/1, confidence: float (B, 240, 240) probability of that class,
+        heatmap: float (B, 240, 240) in 0..1 (sigmoid of the subgoal logits).
+    """
+
+    def __init__(self, model: Forecaster):
+        super().__init__()
+        self.model = model
+
+    def forward(self, level1, enc):
+        map_logits, heat_logits = self.model(one_hot_grid(level1), enc)
+        probs = torch.softmax(map_logits.float(), dim=1)
+        conf, cls = probs.max(dim=1)
+        return (cls - 1).to(torch.int8), conf, torch.sigmoid(heat_logits.float())
+
+
+def count_parameters(m):
+    return sum(p.numel() for p in m.parameters())
+
+
+def config_json(cfg):
+    return json.dumps(cfg.to_json(), sort_keys=True)

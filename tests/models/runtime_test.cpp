@@ -1,0 +1,160 @@
+// The C++ runtime against eager PyTorch on the same model and inputs (export round trip), and its errors.
+// The fixture models.make_test_model (tests/models/make_test_model.py) writes the model and the golden
+// outputs before these tests run.
+#include "pace/models/runtime.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+
+namespace pace::models {
+namespace {
+
+std::string FixtureDir() { return std::string(PACE_BINARY_DIR) + "/test_model"; }
+
+template <typename T>
+std::vector<T> ReadRaw(const std::string& name) {
+  std::ifstream f(FixtureDir() + "/golden/" + name, std::ios::binary);
+  std::vector<char> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  std::vector<T> out(bytes.size() / sizeof(T));
+  std::memcpy(out.data(), bytes.data(), out.size() * sizeof(T));
+  return out;
+}
+
+std::vector<ForecastInput> GoldenInputs() {
+  const std::vector<int8_t> l1 = ReadRaw<int8_t>("level1.i8");
+  EXPECT_EQ(l1.size(), 2u * 240 * 240);
+  std::vector<ForecastInput> in(2);
+  for (int i = 0; i < 2; ++i) {
+    in[i].level1 = OccupancyGrid::Filled(240, 240, 0.1f, kUnknown);
+    std::copy(l1.begin() + i * 57600, l1.begin() + (i + 1) * 57600, in[i].level1.mutable_cells().begin());
+  }
+  // The same instructions make_test_model.py encodes: [[3,2,1]] and [[2,4,3],[1,6,2]].
+  Instruction a;
+  a.direction = Direction::kRight;
+  a.severity = 2;
+  a.distance = DistanceBin::kShort;
+  Instruction b;
+  b.direction = Direction::kLeft;
+  b.severity = 4;
+  b.distance = DistanceBin::kLong;
+  Instruction c;
+  c.direction = Direction::kStraight;
+  c.severity = 6;
+  c.distance = DistanceBin::kMedium;
+  in[0].instructions = {a};
+  in[1].instructions = {b, c};
+  return in;
+}
+
+std::unique_ptr<ForecasterRuntime> LoadFixture(Precision precision) {
+  RuntimeOptions o;
+  o.model_dir = FixtureDir() + "/model";
+  o.precision = precision;
+  o.intra_op_threads = 1;
+  auto rt = ForecasterRuntime::Load(o);
+  EXPECT_TRUE(rt.ok()) << rt.status().ToString();
+  return rt.ok() ? *std::move(rt) : nullptr;
+}
+
+TEST(RuntimeTest, Fp32MatchesEagerPyTorch) {
+  auto rt = LoadFixture(Precision::kFloat32);
+  ASSERT_NE(rt, nullptr);
+  EXPECT_EQ(rt->info().model_version, "compact/test");
+  EXPECT_EQ(rt->info().precision, "fp32");
+  StatusOr<std::vector<Forecast>> out = rt->Run(GoldenInputs());
+  ASSERT_TRUE(out.ok()) << out.status().ToString();
+  ASSERT_EQ(out->size(), 2u);
+  const auto classes = ReadRaw<int8_t>("level2.i8");
+  const auto conf = ReadRaw<float>("confidence.f32");
+  const auto peaks = ReadRaw<float>("subgoal.f32");
+  for (int i = 0; i < 2; ++i) {
+    const Forecast& f = (*out)[i];
+    // Same weights and graph; the only differences are float summation order (oneDNN kernels differ
+    // between eager and the frozen channels-last graph), so classes may flip only where two class
+    // probabilities tie to ~1e-5.
+    size_t mismatched = 0;
+    double max_conf_diff = 0;
+    for (size_t k = 0; k < 57600; ++k) {
+      mismatched += f.level2.cells()[k] != classes[i * 57600 + k];
+      max_conf_diff = std::max(max_conf_diff, double(std::fabs(f.cell_confidence[k] - conf[i * 57600 + k])));
+    }
+    EXPECT_LE(mismatched, 5u) << "input " << i;
+    EXPECT_LT(max_conf_diff, 1e-3) << "input " << i;
+    EXPECT_NEAR(f.subgoal.x(), peaks[i * 3 + 0], 1e-3);
+    EXPECT_NEAR(f.subgoal.y(), peaks[i * 3 + 1], 1e-3);
+    EXPECT_NEAR(f.subgoal_confidence, peaks[i * 3 + 2], 1e-3);
+    EXPECT_EQ(f.batch_size, 2u);
+    EXPECT_TRUE(f.level2.Validate().ok());
+  }
+}
+
+TEST(RuntimeTest, BatchOfOneEqualsItsRowInABatch) {
+  auto rt = LoadFixture(Precision::kFloat32);
+  ASSERT_NE(rt, nullptr);
+  const auto inputs = GoldenInputs();
+  auto both = rt->Run(inputs);
+  auto second = rt->Run({inputs[1]});
+  ASSERT_TRUE(both.ok() && second.ok());
+  EXPECT_NEAR((*both)[1].subgoal.x(), (*second)[0].subgoal.x(), 1e-4);
+  EXPECT_NEAR((*both)[1].subgoal.y(), (*second)[0].subgoal.y(), 1e-4);
+}
+
+TEST(RuntimeTest, Bf16AgreesWithFp32OnTheSubgoal) {
+  auto rt = LoadFixture(Precision::kBFloat16);
+  ASSERT_NE(rt, nullptr);
+  EXPECT_EQ(rt->info().precision, "bf16");
+  auto out = rt->Run(GoldenInputs());
+  ASSERT_TRUE(out.ok()) << out.status().ToString();
+  const auto peaks = ReadRaw<float>("subgoal.f32");
+  // bf16 keeps 8 bits of mantissa: the heatmap peak value agrees to a few percent.
+  EXPECT_NEAR((*out)[0].subgoal_confidence, peaks[2], 0.05);
+}
+
+TEST(RuntimeTest, BadInputsGiveClearErrors) {
+  auto rt = LoadFixture(Precision::kFloat32);
+  ASSERT_NE(rt, nullptr);
+  ForecastInput in = GoldenInputs()[0];
+  in.level1 = OccupancyGrid::Filled(200, 240, 0.1f, kUnknown);
+  EXPECT_EQ(rt->Run({in}).status().message(), "input 0: level1: grid: size 200 x 240, expected 240 x 240");
+  in = GoldenInputs()[0];
+  in.level1 = OccupancyGrid::Filled(240, 240, 0.2f, kUnknown);
+  EXPECT_EQ(rt->Run({in}).status().message(), "input 0: level1: grid: resolution_m 0.2, expected 0.1");
+  in = GoldenInputs()[0];
+  in.level1.mutable_cells()[7] = 5;
+  EXPECT_NE(rt->Run({in}).status().message().find("cell 7 (row 0, col 7) has value 5"), std::string::npos);
+  in = GoldenInputs()[0];
+  in.instructions[0].severity = 9;
+  EXPECT_EQ(rt->Run({in}).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(rt->Run({}).status().message(), "batch of 0 inputs; expected 1..256");
+}
+
+TEST(RuntimeTest, MissingOrBrokenModelDirectory) {
+  RuntimeOptions o;
+  o.model_dir = FixtureDir() + "/does-not-exist";
+  auto rt = ForecasterRuntime::Load(o);
+  ASSERT_FALSE(rt.ok());
+  EXPECT_EQ(rt.status().code(), StatusCode::kNotFound);
+  o.intra_op_threads = 0;
+  EXPECT_EQ(ForecasterRuntime::Load(o).status().message(), "intra_op_threads = 0 must be in 1..256");
+}
+
+TEST(HeatmapPeakTest, ParabolaRefinementOnAHandMadeMap) {
+  // 5 x 5 map, peak at row 2, col 2 (value 1); left neighbour 0.5, right 0.25: offset along x =
+  // (a - c) / (2 (a - 2b + c)) = (0.5 - 0.25) / (2 (0.5 - 2 + 0.25)) = 0.25 / -2.5 = -0.1 cell.
+  // Centre of col 2 at 0.1 m / cell in a 5-wide grid: (2 + 0.5 - 2.5) * 0.1 = 0; so x = -0.01 m, y = 0.
+  std::vector<float> h(25, 0.0f);
+  h[12] = 1.0f;
+  h[11] = 0.5f;
+  h[13] = 0.25f;
+  HeatmapPeak p = FindHeatmapPeak(h.data(), 5, 5, 0.1f);
+  EXPECT_NEAR(p.point_m.x(), -0.01, 1e-9);
+  EXPECT_NEAR(p.point_m.y(), 0.0, 1e-9);
+  EXPECT_EQ(p.value, 1.0f);
+}
+
+}  // namespace
+}  // namespace pace::models
