@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "internal/fast_math.h"
 #include "pace/core/config.h"
 
 namespace pace::planner {
@@ -84,6 +85,21 @@ void ClampBatch(const UnicycleLimits& limits, const Twist2D& previous, double dt
                static_cast<float>(dt), k0, k1, omega);
 }
 
+namespace {
+// One Euler step for n rows; the columns are distinct, which __restrict tells the vectoriser.
+void StepColumn(int n, float dt, const float* __restrict th_prev, const float* __restrict x_prev,
+                const float* __restrict y_prev, const float* __restrict v, const float* __restrict w,
+                float* __restrict x, float* __restrict y, float* __restrict th) {
+  for (int i = 0; i < n; ++i) {
+    float s, c;
+    internal::FastSinCos(th_prev[i], &s, &c);
+    x[i] = x_prev[i] + dt * v[i] * c;
+    y[i] = y_prev[i] + dt * v[i] * s;
+    th[i] = th_prev[i] + dt * w[i];
+  }
+}
+}  // namespace
+
 void RolloutBatch(const Pose2D& start, double dt, const Eigen::ArrayXXf& v, const Eigen::ArrayXXf& omega,
                   int k0, int k1, Eigen::ArrayXXf& x, Eigen::ArrayXXf& y, Eigen::ArrayXXf& theta) {
   const int n = k1 - k0;
@@ -96,13 +112,11 @@ void RolloutBatch(const Pose2D& start, double dt, const Eigen::ArrayXXf& v, cons
   x.col(0).segment(k0, n) = static_cast<float>(start.x) + c0 * v.col(0).segment(k0, n);
   y.col(0).segment(k0, n) = static_cast<float>(start.y) + s0 * v.col(0).segment(k0, n);
   theta.col(0).segment(k0, n) = static_cast<float>(start.theta) + fdt * omega.col(0).segment(k0, n);
+  const Eigen::Index rows = v.rows();
   for (Eigen::Index t = 1; t < steps; ++t) {
-    // Eigen evaluates cos/sin here with its vectorised float kernels.
-    const auto th = theta.col(t - 1).segment(k0, n);
-    const auto vt = v.col(t).segment(k0, n);
-    x.col(t).segment(k0, n) = x.col(t - 1).segment(k0, n) + fdt * vt * th.cos();
-    y.col(t).segment(k0, n) = y.col(t - 1).segment(k0, n) + fdt * vt * th.sin();
-    theta.col(t).segment(k0, n) = th + fdt * omega.col(t).segment(k0, n);
+    const Eigen::Index prev = (t - 1) * rows + k0, now = t * rows + k0;
+    StepColumn(n, fdt, theta.data() + prev, x.data() + prev, y.data() + prev, v.data() + now,
+               omega.data() + now, x.data() + now, y.data() + now, theta.data() + now);
   }
 }
 

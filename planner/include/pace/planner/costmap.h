@@ -3,9 +3,10 @@
 // Built from the Level-1 grid alone, or from Level-1 merged with a Level-2 forecast (same raster). The
 // merge keeps every cell Level-1 knows (it is observed) and takes Level-2's class where Level-1 says
 // unknown (REFERENCE section 1: L2 contains L1). Costs per cell, in [0, 1]:
-//   * lethal (1.0): the robot's centre there would put its disc on an occupied cell, i.e. the distance d
-//     from the cell centre to the nearest occupied cell centre is < robot_radius + resolution / 2
-//     (occupied cells are squares; half a cell is the conservative allowance for the square's extent).
+//   * lethal (1.0): a robot centre anywhere in the cell could put its disc on an occupied cell. With d the
+//     distance between the cell's centre and the nearest occupied cell's centre: d < robot_radius +
+//     sqrt(2) * resolution, i.e. the radius plus res / sqrt(2) for the occupied square's extent plus
+//     res / sqrt(2) for where in its own cell the queried point lies (0.441 m for 0.3 m at 0.1 m/cell).
 //   * inflation band: for d beyond that, max_inflation_cost * exp(-cost_scaling * (d - lethal distance))
 //     while d - lethal distance < inflation_m, else 0 (the Nav2 inflation-layer shape).
 //   * unknown cells cost max(unknown_cost, inflation); points outside the grid cost outside_cost.

@@ -9,10 +9,10 @@
 // std is e * std = [1.36, 0.27]; the heavy tail is what lets a few rollouts explore far and is then cut
 // by the velocity limits. lognormal_sigma = 0 gives plain Gaussian MPPI.
 //
-// Random numbers are counter-based: element (rollout k, step t) of iteration i is a pure function of
-// (seed, i, k, t), via two rounds of a 32-bit integer hash (Wellons' "lowbias32") and Box-Muller. The
-// noise therefore does not depend on how rollouts are split across threads, and any block of rollouts
-// can be drawn independently.
+// Random numbers come in fixed blocks of kNoiseBlockRows = 64 rollouts: block b of iteration i has its own
+// xoshiro128+ streams seeded by a hash of (seed, i, b), read in step order, turned into Gaussians by
+// Box-Muller. Element (rollout k, step t) is therefore a pure function of (seed, i, k, t): the noise
+// does not depend on how rollouts are split across threads, and any block can be drawn on its own.
 //
 //   pace::planner::NoiseConfig cfg;                    // std [0.5, 0.1], lognormal_sigma 1
 //   pace::planner::NormalLogNormalNoise noise(cfg, /*seed=*/7);
@@ -30,6 +30,8 @@
 
 namespace pace::planner {
 
+inline constexpr int kNoiseBlockRows = 64;  // rollouts per random stream block
+
 struct NoiseConfig {
   double std_v = 0.5;            // Gaussian std of the forward-speed perturbation, m/s (paper: 0.5)
   double std_omega = 0.1;        // Gaussian std of the yaw-rate perturbation, rad/s (paper: 0.1)
@@ -46,8 +48,8 @@ class NormalLogNormalNoise {
  public:
   NormalLogNormalNoise(const NoiseConfig& config, uint64_t seed);
 
-  // Fills rows [k0, k1) of dv and domega (rollouts x steps, same shape) for `iteration`. The arrays'
-  // row count is the batch size the counter space is laid out for; keep it fixed for reproducibility.
+  // Fills rows [k0, k1) of dv and domega (rollouts x steps, same shape) for `iteration`. Any range may be
+  // asked for; a range aligned to kNoiseBlockRows avoids generating rows that are then discarded.
   void Sample(uint64_t iteration, int k0, int k1, Eigen::ArrayXXf& dv, Eigen::ArrayXXf& domega) const;
 
  private:
@@ -55,7 +57,7 @@ class NormalLogNormalNoise {
   uint64_t seed_;
 };
 
-// The 32-bit integer hash used for the counters (Wellons, "Prospecting for Hash Functions", 2018,
+// The 32-bit integer hash used to seed the streams (Wellons, "Prospecting for Hash Functions", 2018,
 // "lowbias32"). Exposed for its tests.
 inline uint32_t LowBias32(uint32_t x) {
   x ^= x >> 16;

@@ -1,0 +1,99 @@
+// Log-MPPI planner benchmarks. Case names carry rollouts / horizon steps / threads, e.g.
+// BM_LogMppiIteration/1024/100/1 = one Plan() call (one Log-MPPI iteration: sampling, rollouts, all cost
+// terms, weights, update, smoothing, shift) with 1024 rollouts x 100 steps on one thread.
+//   pace_planner_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+
+#include "pace/planner/costmap.h"
+#include "pace/planner/log_mppi.h"
+#include "pace/planner/noise.h"
+#include "pace/planner/unicycle.h"
+
+namespace pace::planner {
+namespace {
+
+// The standard 240 x 240 Level-1 raster: a 2 m corridor along +x turning left at x = 8 m, unknown
+// beyond 10 m, so rollouts see lethal, band, free, unknown and outside-map cells.
+OccupancyGrid BenchGrid() {
+  OccupancyGrid g = OccupancyGrid::Filled(240, 240, 0.1f, kFree);
+  for (int r = 0; r < 240; ++r) {
+    for (int c = 0; c < 240; ++c) {
+      const Eigen::Vector2d p = g.CellCenter(r, c);
+      const bool corridor = (std::fabs(p.y()) < 1.0 && p.x() < 9.0) || (p.x() > 7.0 && p.x() < 9.0 && p.y() > -1.0);
+      g.Set(r, c, p.x() > 10.0 ? kUnknown : (corridor ? kFree : kOccupied));
+    }
+  }
+  return g;
+}
+
+const Costmap& BenchCostmap() {
+  static const Costmap map = *Costmap::FromGrids(BenchGrid(), nullptr, CostmapConfig{});
+  return map;
+}
+
+void BM_LogMppiIteration(benchmark::State& state) {
+  PlannerConfig cfg;
+  cfg.num_rollouts = static_cast<int>(state.range(0));
+  cfg.horizon_steps = static_cast<int>(state.range(1));
+  cfg.num_threads = static_cast<int>(state.range(2));
+  auto planner = LogMppiPlanner::Create(cfg);
+  if (!planner.ok()) {
+    state.SkipWithError(planner.status().ToString().c_str());
+    return;
+  }
+  const Costmap& map = BenchCostmap();
+  const Subgoals goals{{8.0, 6.0}, std::nullopt};
+  PlanResult result;
+  const PlannerState robot{{0.0, 0.0, 0.0}, {1.5, 0.0}};
+  for (auto _ : state) {
+    Status s = (*planner)->Plan(robot, map, goals, &result);
+    benchmark::DoNotOptimize(result.command);
+    if (!s.ok()) state.SkipWithError(s.ToString().c_str());
+  }
+  state.counters["rollout_steps_per_s"] =
+      benchmark::Counter(static_cast<double>(cfg.num_rollouts) * cfg.horizon_steps, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_LogMppiIteration)
+    ->ArgsProduct({{256, 1024, 2048}, {100}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+void BM_NoiseSample(benchmark::State& state) {
+  const int k = static_cast<int>(state.range(0)), n = static_cast<int>(state.range(1));
+  NormalLogNormalNoise noise(NoiseConfig{}, 1);
+  Eigen::ArrayXXf dv(k, n), dw(k, n);
+  uint64_t it = 0;
+  for (auto _ : state) {
+    noise.Sample(it++, 0, k, dv, dw);
+    benchmark::DoNotOptimize(dv.data());
+  }
+}
+BENCHMARK(BM_NoiseSample)->Args({1024, 100})->Unit(benchmark::kMillisecond);
+
+void BM_ClampAndRollout(benchmark::State& state) {
+  const int k = static_cast<int>(state.range(0)), n = static_cast<int>(state.range(1));
+  Eigen::ArrayXXf v = Eigen::ArrayXXf::Constant(k, n, 1.0f), w = Eigen::ArrayXXf::Constant(k, n, 0.3f);
+  Eigen::ArrayXXf x(k, n), y(k, n), th(k, n);
+  for (auto _ : state) {
+    ClampBatch(UnicycleLimits{}, {}, 0.1, 0, k, v, w);
+    RolloutBatch({}, 0.1, v, w, 0, k, x, y, th);
+    benchmark::DoNotOptimize(x.data());
+  }
+}
+BENCHMARK(BM_ClampAndRollout)->Args({1024, 100})->Unit(benchmark::kMillisecond);
+
+void BM_CostmapFromGrid(benchmark::State& state) {
+  const OccupancyGrid g = BenchGrid();
+  for (auto _ : state) {
+    auto map = Costmap::FromGrids(g, nullptr, CostmapConfig{});
+    benchmark::DoNotOptimize(map);
+  }
+}
+BENCHMARK(BM_CostmapFromGrid)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace pace::planner
+
+BENCHMARK_MAIN();

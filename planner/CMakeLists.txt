@@ -1,0 +1,21 @@
+# pace::planner — Log-MPPI local planner: unicycle model, normal-log-normal noise, inflated costmap,
+# batch cost terms, Savitzky-Golay smoothing, optional thread pool. Eigen and pace::core only.
+add_library(pace_planner
+  src/cost_terms.cpp
+  src/costmap.cpp
+  src/kinematic_sim.cpp
+  src/log_mppi.cpp
+  src/noise.cpp
+  src/savitzky_golay.cpp
+  src/thread_pool.cpp
+  src/unicycle.cpp
+)
+add_library(pace::planner ALIAS pace_planner)
+target_include_directories(pace_planner
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(pace_planner PUBLIC pace::core Eigen3::Eigen PRIVATE Threads::Threads)
+pace_warnings(pace_planner)
+# The planner never reads errno; without this, every sqrt keeps a branch to the libm call for negative
+# arguments and the batch loops (noise, rollouts, goal distances) cannot vectorise.
+target_compile_options(pace_planner PRIVATE -fno-math-errno)

@@ -1,0 +1,102 @@
+// pace/planner/cost_terms.h — the Log-MPPI cost, one whole-batch function per term.
+//
+// Every term reads rollouts x steps arrays (column t = the state after control t, see unicycle.h), works
+// on rows [k0, k1) and adds into a per-rollout cost vector, so terms can be tested one by one and the
+// planner can run disjoint row blocks on different threads. dt is the step in seconds; N the step count.
+//
+// The cost of rollout k (REFERENCE section 3, after the authors' polygon-navigation code):
+//   obstacle   sum_{t < tc} obstacle_weight * dt * c(p_t)  +  sum_{t >= tc} collision_cost / N
+//              c = costmap cost in [0, 1); tc = first step whose cost is lethal (N if none). After a
+//              collision the rollout "keeps paying": a collision at step t costs collision_cost (N - t)/N,
+//              so an early collision is worse than a late one, and with the default 1e7 even a collision at
+//              the last step (1e5) outweighs the largest goal cost a 10 s rollout can run up
+//              (200 * 30 m * 10 s = 6e4).
+//   goal       sum_t goal_weight * dt * D(p_t), with D frozen at p_tc after a collision (the robot would
+//              have stopped at the wall; positions computed through the wall must not earn progress).
+//   terminal   terminal_weight * D(p_{N-1}) for rollouts that neither collided nor reached the goal.
+//   control    sum_t control_weight_v (v_t - v_{t-1})^2 + control_weight_omega (w_t - w_{t-1})^2,
+//              with (v_{-1}, w_{-1}) the robot's current command: penalises jerky sequences.
+//
+// Goal distance with the Level-1 subgoal G1 and, when present, the Level-2 subgoal G2 (paper section
+// "Local Planner and Cost Function Parameters": the distance-to-goal cost incorporates both):
+//   D(p) = |p - G1|                                   without G2,
+//   D(p) = beta |p - G1| + (1 - beta) |p - G2|         with G2, beta = level1_goal_share in [0, 0.5).
+// Why: G2 (beyond the corner, in the forecast) is where the robot must go, G1 (in the observed map) is the
+// part of the way it can trust. For beta < 1/2 the blend's unique minimum is G2 (triangle inequality:
+// D(p) >= (1 - 2 beta)|p - G2| + beta |G1 - G2| = D(G2) + (1 - 2 beta)|p - G2|), so the robot is always
+// drawn to G2, while the beta share bends the approach through G1's observed free space instead of
+// straight at a forecast that may be wrong. "Reached" means within goal_tolerance_m of G2 (or G1 alone).
+//
+//   pace::planner::GoalGeometry goals = pace::planner::MakeGoalGeometry(subgoals, weights);
+//   costs.setZero();
+//   pace::planner::AddObstacleCost(map, weights, dt, x, y, 0, K, costs, first_collision);
+//   pace::planner::AddGoalCost(goals, weights, dt, x, y, first_collision, 0, K, costs, reached);
+//
+// Threading: pure functions; they write only rows [k0, k1) of their outputs.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "pace/core/pose.h"
+#include "pace/core/status.h"
+#include "pace/planner/costmap.h"
+
+namespace pace::planner {
+
+// Subgoals in the planner's frame (the grid's robot frame), metres.
+struct Subgoals {
+  Eigen::Vector2d g1{0.0, 0.0};           // Level-1 subgoal (mission / oracle), always present
+  std::optional<Eigen::Vector2d> g2;      // Level-2 subgoal (forecast), when the forecaster gave one
+};
+
+struct CostWeights {
+  double goal_weight = 200.0;        // per metre of goal distance per second (paper: 200)
+  double obstacle_weight = 50.0;     // per unit of costmap cost per second (paper: 50)
+  double terminal_weight = 200.0;    // per metre of goal distance at the horizon's end
+  double collision_cost = 1e7;       // total for a collision at step 0; (N - t)/N of it at step t
+  double control_weight_v = 0.5;     // per (m/s)^2 of speed change between steps
+  double control_weight_omega = 0.5; // per (rad/s)^2 of yaw-rate change between steps
+  double level1_goal_share = 0.3;    // beta of the G1/G2 blend, in [0, 0.5)
+  double goal_tolerance_m = 0.3;     // a rollout within this of the final goal has reached it
+
+  Status Validate(const std::string& prefix = "cost") const;
+};
+
+// The goal geometry in float, ready for the batch loops.
+struct GoalGeometry {
+  float g1x = 0.0f, g1y = 0.0f;
+  float g2x = 0.0f, g2y = 0.0f;
+  bool has_g2 = false;
+  float beta = 0.0f;  // share of |p - G1| when has_g2
+  float final_x() const { return has_g2 ? g2x : g1x; }
+  float final_y() const { return has_g2 ? g2y : g1y; }
+};
+GoalGeometry MakeGoalGeometry(const Subgoals& goals, const CostWeights& weights);
+
+// D(p) of the header comment, scalar form (the batch loops inline the same expression).
+float GoalDistance(const GoalGeometry& g, float x, float y);
+
+// Adds the obstacle/collision term; writes first_collision[k] (tc, N when collision-free).
+void AddObstacleCost(const Costmap& map, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
+                     const Eigen::ArrayXXf& y, int k0, int k1, Eigen::ArrayXf& cost,
+                     Eigen::ArrayXi& first_collision);
+
+// Adds the goal term; reads first_collision, writes reached[k] (1 when some step before tc was within
+// the tolerance of the final goal, else 0).
+void AddGoalCost(const GoalGeometry& g, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
+                 const Eigen::ArrayXXf& y, const Eigen::ArrayXi& first_collision, int k0, int k1,
+                 Eigen::ArrayXf& cost, Eigen::ArrayXi& reached);
+
+// Adds the terminal term for rows with first_collision == N and reached == 0.
+void AddTerminalCost(const GoalGeometry& g, const CostWeights& w, const Eigen::ArrayXXf& x,
+                     const Eigen::ArrayXXf& y, const Eigen::ArrayXi& first_collision,
+                     const Eigen::ArrayXi& reached, int k0, int k1, Eigen::ArrayXf& cost);
+
+// Adds the control-smoothness term.
+void AddControlCost(const CostWeights& w, const Twist2D& previous, const Eigen::ArrayXXf& v,
+                    const Eigen::ArrayXXf& omega, int k0, int k1, Eigen::ArrayXf& cost);
+
+}  // namespace pace::planner

@@ -1,0 +1,139 @@
+// pace/planner/log_mppi.h — the Log-MPPI local planner a robot client calls once per control period.
+//
+// Frame: everything is in the robot frame of the grid the costmap was built from (pace/core/grid.h).
+// Grids arrive robot-centred, so right after a new grid the robot's pose is (0, 0, 0); between grids the
+// client passes its pose relative to that grid (odometry since the observation). Subgoals G1 / G2 and the
+// returned trajectory are in the same frame. The warm-started control sequence is body-frame (v, omega),
+// so it carries over unchanged when the grid, and with it the frame, is replaced.
+//
+// One Plan() call = `iterations_per_plan` Log-MPPI iterations (REFERENCE section 3):
+//   1. K rollouts of N steps: rollout 0 is the nominal sequence U itself (noise-free), rollouts 1..K-1 are
+//      U + du with du normal-log-normal (pace/planner/noise.h); every sampled sequence is clamped to the
+//      unicycle limits (pace/planner/unicycle.h) and rolled out by forward Euler.
+//   2. Cost S_k per rollout (pace/planner/cost_terms.h).
+//   3. Weights w_k = exp(-(S_k - min S) / lambda) / sum_j exp(-(S_j - min S) / lambda).
+//   4. U <- sum_k w_k V_k, with V_k the clamped sampled sequence U + du_k (clamping first keeps the update
+//      a convex combination of feasible sequences, hence feasible).
+//   5. Savitzky-Golay smoothing of each channel of U, then one more clamp (smoothing may overshoot).
+// The command is U[0]; the trajectory is the rollout of U; then U shifts by one step (the last control
+// repeats) to warm-start the next call. The very first call (and the first after Reset()) starts from U
+// filled with the current command instead of zeros, so a robot at speed is not braked by a cold start.
+//
+//   auto planner = pace::planner::LogMppiPlanner::Create(pace::planner::PlannerConfig{});
+//   if (!planner.ok()) return planner.status();
+//   pace::planner::PlanResult result;
+//   PACE_RETURN_IF_ERROR((*planner)->Plan({pose, last_command}, costmap, {g1, g2}, &result));
+//   robot.Send(result.command);
+//
+// Threading: a planner object belongs to one caller thread. With num_threads > 1 it owns a persistent
+// pool; rollouts are split into fixed 64-row blocks and the noise of row k is a function of (seed,
+// iteration, k, step) alone, so results are bit-identical for a given seed whatever the thread count.
+// Plan() does not allocate once `result` has been used for one call (tests/planner/allocation_test.cpp).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "pace/core/pose.h"
+#include "pace/core/status.h"
+#include "pace/planner/cost_terms.h"
+#include "pace/planner/costmap.h"
+#include "pace/planner/noise.h"
+#include "pace/planner/savitzky_golay.h"
+#include "pace/planner/unicycle.h"
+
+namespace pace::planner {
+
+namespace internal {
+class ThreadPool;
+}
+
+struct PlannerConfig {
+  int num_rollouts = 1024;      // K; 1024 x 100 takes about 1.3 ms on one core (planner/README.md)
+  int horizon_steps = 100;      // N (paper: 10 s at 0.1 s)
+  double dt_s = 0.1;            // integration and control step, s (paper: 0.1)
+  double lambda = 0.5;          // temperature (paper: 0.5)
+  int iterations_per_plan = 1;  // Log-MPPI iterations per Plan() call
+  int sg_window = 9;            // Savitzky-Golay window (odd), samples; 0 disables smoothing
+  int sg_order = 2;             // Savitzky-Golay polynomial order
+  int num_threads = 1;          // rollout threads, the caller included
+  uint64_t seed = 1;            // noise seed
+  NoiseConfig noise;            // std [0.5, 0.1] (paper), log-normal multiplier
+  UnicycleLimits limits;        // velocity / acceleration limits
+  CostWeights cost;             // goal 200, obstacle 50 (paper) and the rest
+
+  Status Validate() const;
+};
+
+// The robot's state at the start of the control period, in the grid's frame.
+struct PlannerState {
+  Pose2D pose;        // pose relative to the grid the costmap was built from
+  Twist2D velocity;   // the command being executed (reference for acceleration limits and control cost)
+};
+
+struct PlanResult {
+  Twist2D command;                 // U[0]: send this now
+  std::vector<Pose2D> trajectory;  // N + 1 poses: the state, then the rollout of the optimised U
+  std::vector<Twist2D> controls;   // the N optimised controls (before the warm-start shift)
+  double min_cost = 0.0;           // cheapest sampled rollout's cost
+  int collision_free_rollouts = 0; // sampled rollouts without a lethal cell, of K
+  double effective_samples = 0.0;  // 1 / sum w_k^2: how many rollouts the update really averaged
+  int trajectory_collision_step = -1;  // first step of `trajectory` on a lethal cell, -1 when none
+};
+
+// w_k = exp(-(S_k - min S) / lambda), normalised to sum 1, in place; returns min S. Non-finite costs get
+// weight 0; if every cost is non-finite the weights are uniform.
+double ComputeWeights(const Eigen::ArrayXf& costs, double lambda, Eigen::ArrayXf& weights);
+
+class LogMppiPlanner {
+ public:
+  static StatusOr<std::unique_ptr<LogMppiPlanner>> Create(const PlannerConfig& config);
+  ~LogMppiPlanner();
+
+  // One control period. Errors (INVALID_ARGUMENT) for a non-finite state or subgoal or an empty costmap;
+  // `result` is then left untouched.
+  Status Plan(const PlannerState& state, const Costmap& costmap, const Subgoals& goals, PlanResult* result);
+
+  // Forgets the warm start and restarts the noise stream at iteration 0. The next Plan() starts from U
+  // filled with the robot's current command (clamped), as the first Plan() after Create() does.
+  void Reset();
+
+  const PlannerConfig& config() const { return config_; }
+  // The current (shifted) control sequence, N x 1 each.
+  const Eigen::ArrayXf& nominal_v() const { return u_v_; }
+  const Eigen::ArrayXf& nominal_omega() const { return u_w_; }
+  // Per-rollout costs and weights of the last iteration (K values): for tests and diagnostics.
+  const Eigen::ArrayXf& last_costs() const { return costs_; }
+  const Eigen::ArrayXf& last_weights() const { return weights_; }
+
+ private:
+  explicit LogMppiPlanner(const PlannerConfig& config);
+  struct Block;  // per-iteration context handed to the pool
+  static void RolloutTask(void* ctx, int task);
+  void RolloutRows(int k0, int k1);
+  void Iterate();
+
+  PlannerConfig config_;
+  NormalLogNormalNoise noise_;
+  SavitzkyGolay smoother_;
+  std::unique_ptr<internal::ThreadPool> pool_;
+  uint64_t iteration_ = 0;
+  bool cold_ = true;  // no warm start yet: the next Plan() seeds U with the current command
+
+  // Per-call inputs, valid during Plan().
+  const Costmap* costmap_ = nullptr;
+  PlannerState state_;
+  GoalGeometry goals_;
+
+  // Batch buffers, rollouts x steps, allocated once in the constructor.
+  Eigen::ArrayXXf v_, w_, x_, y_, theta_;
+  Eigen::ArrayXf costs_, weights_;
+  Eigen::ArrayXi first_collision_, reached_;
+  Eigen::ArrayXf u_v_, u_w_, smooth_v_, smooth_w_;
+};
+
+}  // namespace pace::planner

@@ -1,0 +1,139 @@
+#include "pace/planner/cost_terms.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "pace/core/config.h"
+
+namespace pace::planner {
+
+Status CostWeights::Validate(const std::string& prefix) const {
+  PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".goal_weight", goal_weight));
+  PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".obstacle_weight", obstacle_weight));
+  PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".terminal_weight", terminal_weight));
+  PACE_RETURN_IF_ERROR(CheckInRange(prefix + ".collision_cost", collision_cost, 0.0, 1e12));
+  PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".control_weight_v", control_weight_v));
+  PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".control_weight_omega", control_weight_omega));
+  PACE_RETURN_IF_ERROR(CheckInRange(prefix + ".level1_goal_share", level1_goal_share, 0.0, 0.4999));
+  PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".goal_tolerance_m", goal_tolerance_m));
+  return Status::Ok();
+}
+
+GoalGeometry MakeGoalGeometry(const Subgoals& goals, const CostWeights& weights) {
+  GoalGeometry g;
+  g.g1x = static_cast<float>(goals.g1.x());
+  g.g1y = static_cast<float>(goals.g1.y());
+  if (goals.g2.has_value()) {
+    g.has_g2 = true;
+    g.g2x = static_cast<float>(goals.g2->x());
+    g.g2y = static_cast<float>(goals.g2->y());
+    g.beta = static_cast<float>(weights.level1_goal_share);
+  }
+  return g;
+}
+
+float GoalDistance(const GoalGeometry& g, float x, float y) {
+  const float d1 = std::sqrt((x - g.g1x) * (x - g.g1x) + (y - g.g1y) * (y - g.g1y));
+  if (!g.has_g2) return d1;
+  const float d2 = std::sqrt((x - g.g2x) * (x - g.g2x) + (y - g.g2y) * (y - g.g2y));
+  return g.beta * d1 + (1.0f - g.beta) * d2;
+}
+
+void AddObstacleCost(const Costmap& map, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
+                     const Eigen::ArrayXXf& y, int k0, int k1, Eigen::ArrayXf& cost,
+                     Eigen::ArrayXi& first_collision) {
+  const int steps = static_cast<int>(x.cols());
+  const Eigen::Index rows = x.rows();
+  const float per_step_collision = static_cast<float>(w.collision_cost / std::max(steps, 1));
+  const float scale = static_cast<float>(w.obstacle_weight * dt);
+  for (int k = k0; k < k1; ++k) first_collision[k] = steps;
+  // Time outer, rollouts inner: every access is contiguous in the column-major arrays.
+  for (int t = 0; t < steps; ++t) {
+    const float* xc = x.data() + t * rows;
+    const float* yc = y.data() + t * rows;
+    for (int k = k0; k < k1; ++k) {
+      if (first_collision[k] < t) {
+        cost[k] += per_step_collision;
+        continue;
+      }
+      const float c = map.CostAt(xc[k], yc[k]);
+      if (c >= kLethalCost) {
+        first_collision[k] = t;
+        cost[k] += per_step_collision;
+      } else {
+        cost[k] += scale * c;
+      }
+    }
+  }
+}
+
+void AddGoalCost(const GoalGeometry& g, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
+                 const Eigen::ArrayXXf& y, const Eigen::ArrayXi& first_collision, int k0, int k1,
+                 Eigen::ArrayXf& cost, Eigen::ArrayXi& reached) {
+  const int steps = static_cast<int>(x.cols());
+  const Eigen::Index rows = x.rows();
+  const float scale = static_cast<float>(w.goal_weight * dt);
+  const float tol2 = static_cast<float>(w.goal_tolerance_m * w.goal_tolerance_m);
+  const float fx = g.final_x(), fy = g.final_y();
+  const float beta = g.has_g2 ? g.beta : 1.0f;
+  const float gamma = g.has_g2 ? 1.0f - g.beta : 0.0f;
+  for (int k = k0; k < k1; ++k) reached[k] = 0;
+  // Rows in blocks of kRows so the frozen positions live on the stack; inside a block, time outer and
+  // rows inner keeps every access contiguous and the loop branch-free (vectorised).
+  constexpr int kRows = 64;
+  alignas(64) float px[kRows], py[kRows];
+  for (int kb = k0; kb < k1; kb += kRows) {
+    const int n = std::min(kRows, k1 - kb);
+    const int* tc = first_collision.data() + kb;
+    float* c = cost.data() + kb;
+    int* re = reached.data() + kb;
+    for (int t = 0; t < steps; ++t) {
+      const float* xc = x.data() + t * rows + kb;
+      const float* yc = y.data() + t * rows + kb;
+      for (int i = 0; i < n; ++i) {
+        // Up to and including the collision step the position is live; after it, it stays frozen.
+        // Both values are read unconditionally and then selected, which if-converts to a blend.
+        const bool live = t <= tc[i];
+        const float x_now = xc[i], y_now = yc[i], x_old = px[i], y_old = py[i];
+        px[i] = live ? x_now : x_old;
+        py[i] = live ? y_now : y_old;
+        const float d1 = std::sqrt((px[i] - g.g1x) * (px[i] - g.g1x) + (py[i] - g.g1y) * (py[i] - g.g1y));
+        const float d2 = std::sqrt((px[i] - g.g2x) * (px[i] - g.g2x) + (py[i] - g.g2y) * (py[i] - g.g2y));
+        c[i] += scale * (beta * d1 + gamma * d2);
+        const float df2 = (px[i] - fx) * (px[i] - fx) + (py[i] - fy) * (py[i] - fy);
+        re[i] |= static_cast<int>(t < tc[i]) & static_cast<int>(df2 <= tol2);  // & not &&: no branch
+      }
+    }
+  }
+}
+
+void AddTerminalCost(const GoalGeometry& g, const CostWeights& w, const Eigen::ArrayXXf& x,
+                     const Eigen::ArrayXXf& y, const Eigen::ArrayXi& first_collision,
+                     const Eigen::ArrayXi& reached, int k0, int k1, Eigen::ArrayXf& cost) {
+  const int steps = static_cast<int>(x.cols());
+  if (steps == 0) return;
+  const float weight = static_cast<float>(w.terminal_weight);
+  for (int k = k0; k < k1; ++k) {
+    if (first_collision[k] == steps && reached[k] == 0) {
+      cost[k] += weight * GoalDistance(g, x(k, steps - 1), y(k, steps - 1));
+    }
+  }
+}
+
+void AddControlCost(const CostWeights& w, const Twist2D& previous, const Eigen::ArrayXXf& v,
+                    const Eigen::ArrayXXf& omega, int k0, int k1, Eigen::ArrayXf& cost) {
+  const int n = k1 - k0;
+  const Eigen::Index steps = v.cols();
+  if (steps == 0 || n <= 0) return;
+  const float wv = static_cast<float>(w.control_weight_v);
+  const float ww = static_cast<float>(w.control_weight_omega);
+  auto c = cost.segment(k0, n);
+  c += wv * (v.col(0).segment(k0, n) - static_cast<float>(previous.v)).square() +
+       ww * (omega.col(0).segment(k0, n) - static_cast<float>(previous.omega)).square();
+  for (Eigen::Index t = 1; t < steps; ++t) {
+    c += wv * (v.col(t).segment(k0, n) - v.col(t - 1).segment(k0, n)).square() +
+         ww * (omega.col(t).segment(k0, n) - omega.col(t - 1).segment(k0, n)).square();
+  }
+}
+
+}  // namespace pace::planner

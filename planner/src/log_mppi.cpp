@@ -1,0 +1,235 @@
+#include "pace/planner/log_mppi.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "internal/thread_pool.h"
+#include "pace/core/config.h"
+
+namespace pace::planner {
+
+namespace {
+constexpr int kBlockRows = 64;  // rollout rows per pool task; matches the noise sampler's chunk
+}  // namespace
+
+Status PlannerConfig::Validate() const {
+  PACE_RETURN_IF_ERROR(CheckCount("planner.num_rollouts", num_rollouts, 1, 1 << 20));
+  PACE_RETURN_IF_ERROR(CheckCount("planner.horizon_steps", horizon_steps, 1, 10000));
+  // Five K x N float arrays are preallocated: cap them at 2^26 elements each (5 x 256 MiB).
+  if (static_cast<long long>(num_rollouts) * horizon_steps > (1LL << 26)) {
+    return InvalidArgumentError("planner.num_rollouts x planner.horizon_steps = " +
+                                std::to_string(static_cast<long long>(num_rollouts) * horizon_steps) +
+                                " must be <= 2^26 = 67108864");
+  }
+  PACE_RETURN_IF_ERROR(CheckPositive("planner.dt_s", dt_s));
+  PACE_RETURN_IF_ERROR(CheckPositive("planner.lambda", lambda));
+  PACE_RETURN_IF_ERROR(CheckCount("planner.iterations_per_plan", iterations_per_plan, 1, 100));
+  if (sg_window != 0) {
+    if (sg_window < 3 || sg_window % 2 == 0 || sg_window > horizon_steps) {
+      return InvalidArgumentError("planner.sg_window = " + std::to_string(sg_window) +
+                                  " must be 0 (off) or odd, >= 3 and <= planner.horizon_steps = " +
+                                  std::to_string(horizon_steps));
+    }
+    PACE_RETURN_IF_ERROR(CheckCount("planner.sg_order", sg_order, 0, sg_window - 1));
+  }
+  PACE_RETURN_IF_ERROR(CheckCount("planner.num_threads", num_threads, 1, 256));
+  PACE_RETURN_IF_ERROR(noise.Validate("planner.noise"));
+  PACE_RETURN_IF_ERROR(limits.Validate("planner.limits"));
+  PACE_RETURN_IF_ERROR(cost.Validate("planner.cost"));
+  return Status::Ok();
+}
+
+double ComputeWeights(const Eigen::ArrayXf& costs, double lambda, Eigen::ArrayXf& weights) {
+  const Eigen::Index k = costs.size();
+  double min_cost = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < k; ++i) {
+    if (std::isfinite(costs[i])) min_cost = std::min(min_cost, static_cast<double>(costs[i]));
+  }
+  if (!std::isfinite(min_cost)) {
+    weights.setConstant(k > 0 ? 1.0f / static_cast<float>(k) : 0.0f);
+    return min_cost;
+  }
+  // Subtracting the minimum first keeps exp() in (0, 1]: the cheapest rollout has weight 1 before
+  // normalisation, so the sum is >= 1 and never underflows to 0.
+  double sum = 0.0;
+  const double inv_lambda = 1.0 / lambda;
+  for (Eigen::Index i = 0; i < k; ++i) {
+    const double e = std::isfinite(costs[i]) ? std::exp(-(costs[i] - min_cost) * inv_lambda) : 0.0;
+    weights[i] = static_cast<float>(e);
+    sum += e;
+  }
+  weights *= static_cast<float>(1.0 / sum);
+  return min_cost;
+}
+
+LogMppiPlanner::LogMppiPlanner(const PlannerConfig& config)
+    : config_(config), noise_(config.noise, config.seed) {
+  const int k = config.num_rollouts, n = config.horizon_steps;
+  v_.setZero(k, n);
+  w_.setZero(k, n);
+  x_.setZero(k, n);
+  y_.setZero(k, n);
+  theta_.setZero(k, n);
+  costs_.setZero(k);
+  weights_.setZero(k);
+  first_collision_.setZero(k);
+  reached_.setZero(k);
+  u_v_.setZero(n);
+  u_w_.setZero(n);
+  smooth_v_.setZero(n);
+  smooth_w_.setZero(n);
+  if (config.num_threads > 1) pool_ = std::make_unique<internal::ThreadPool>(config.num_threads);
+}
+
+LogMppiPlanner::~LogMppiPlanner() = default;
+
+StatusOr<std::unique_ptr<LogMppiPlanner>> LogMppiPlanner::Create(const PlannerConfig& config) {
+  PACE_RETURN_IF_ERROR(config.Validate());
+  std::unique_ptr<LogMppiPlanner> planner(new LogMppiPlanner(config));
+  if (config.sg_window != 0) {
+    StatusOr<SavitzkyGolay> sg = SavitzkyGolay::Create(config.sg_window, config.sg_order);
+    if (!sg.ok()) return sg.status().WithPrefix("planner");
+    planner->smoother_ = std::move(*sg);
+  }
+  return planner;
+}
+
+void LogMppiPlanner::Reset() {
+  u_v_.setZero();
+  u_w_.setZero();
+  iteration_ = 0;
+  cold_ = true;
+}
+
+void LogMppiPlanner::RolloutTask(void* ctx, int task) {
+  auto* self = static_cast<LogMppiPlanner*>(ctx);
+  const int k0 = task * kBlockRows;
+  const int k1 = std::min(k0 + kBlockRows, self->config_.num_rollouts);
+  self->RolloutRows(k0, k1);
+}
+
+void LogMppiPlanner::RolloutRows(int k0, int k1) {
+  const int n = k1 - k0;
+  const double dt = config_.dt_s;
+  noise_.Sample(iteration_, k0, k1, v_, w_);
+  if (k0 == 0) {  // rollout 0 is the nominal sequence itself
+    v_.row(0).setZero();
+    w_.row(0).setZero();
+  }
+  for (int t = 0; t < config_.horizon_steps; ++t) {
+    v_.col(t).segment(k0, n) += u_v_[t];
+    w_.col(t).segment(k0, n) += u_w_[t];
+  }
+  ClampBatch(config_.limits, state_.velocity, dt, k0, k1, v_, w_);
+  RolloutBatch(state_.pose, dt, v_, w_, k0, k1, x_, y_, theta_);
+  costs_.segment(k0, n).setZero();
+  AddObstacleCost(*costmap_, config_.cost, dt, x_, y_, k0, k1, costs_, first_collision_);
+  AddGoalCost(goals_, config_.cost, dt, x_, y_, first_collision_, k0, k1, costs_, reached_);
+  AddTerminalCost(goals_, config_.cost, x_, y_, first_collision_, reached_, k0, k1, costs_);
+  AddControlCost(config_.cost, state_.velocity, v_, w_, k0, k1, costs_);
+}
+
+void LogMppiPlanner::Iterate() {
+  const int k = config_.num_rollouts, n = config_.horizon_steps;
+  const int blocks = (k + kBlockRows - 1) / kBlockRows;
+  if (pool_) {
+    pool_->Run(blocks, &LogMppiPlanner::RolloutTask, this);
+  } else {
+    for (int b = 0; b < blocks; ++b) RolloutTask(this, b);
+  }
+  ComputeWeights(costs_, config_.lambda, weights_);
+  // U_t = sum_k w_k V_k,t: one fixed-order dot product per step, so the result is thread-count independent.
+  for (int t = 0; t < n; ++t) {
+    smooth_v_[t] = weights_.matrix().dot(v_.col(t).matrix());
+    smooth_w_[t] = weights_.matrix().dot(w_.col(t).matrix());
+  }
+  if (config_.sg_window != 0) {
+    smoother_.Apply(smooth_v_.data(), u_v_.data(), n);
+    smoother_.Apply(smooth_w_.data(), u_w_.data(), n);
+  } else {
+    u_v_ = smooth_v_;
+    u_w_ = smooth_w_;
+  }
+  Twist2D previous = state_.velocity;
+  for (int t = 0; t < n; ++t) {
+    const Twist2D u = ClampTwist(config_.limits, {u_v_[t], u_w_[t]}, previous, config_.dt_s);
+    u_v_[t] = static_cast<float>(u.v);
+    u_w_[t] = static_cast<float>(u.omega);
+    previous = u;
+  }
+  ++iteration_;
+}
+
+namespace {
+std::string Vec(double x, double y) {
+  std::ostringstream m;
+  m << "(" << x << ", " << y << ")";
+  return m.str();
+}
+}  // namespace
+
+Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, const Subgoals& goals,
+                            PlanResult* result) {
+  if (result == nullptr) return InvalidArgumentError("planner: result must not be null");
+  if (!state.pose.IsFinite()) {
+    return InvalidArgumentError("planner: state.pose = " + Vec(state.pose.x, state.pose.y) + ", theta " +
+                                std::to_string(state.pose.theta) + " must be finite");
+  }
+  if (!std::isfinite(state.velocity.v) || !std::isfinite(state.velocity.omega)) {
+    return InvalidArgumentError("planner: state.velocity = " + Vec(state.velocity.v, state.velocity.omega) +
+                                " must be finite");
+  }
+  if (!goals.g1.allFinite()) {
+    return InvalidArgumentError("planner: subgoal g1 = " + Vec(goals.g1.x(), goals.g1.y()) + " must be finite");
+  }
+  if (goals.g2.has_value() && !goals.g2->allFinite()) {
+    return InvalidArgumentError("planner: subgoal g2 = " + Vec(goals.g2->x(), goals.g2->y()) +
+                                " must be finite (leave it empty when there is no Level-2 subgoal)");
+  }
+  if (costmap.empty()) return InvalidArgumentError("planner: the costmap is empty");
+
+  costmap_ = &costmap;
+  state_ = state;
+  if (cold_) {
+    // No warm start yet: hold the command being executed rather than 0, so a robot already at speed is
+    // not told to brake by the first, unoptimised average.
+    const Twist2D hold = ClampTwist(config_.limits, state.velocity, state.velocity, config_.dt_s);
+    u_v_.setConstant(static_cast<float>(hold.v));
+    u_w_.setConstant(static_cast<float>(hold.omega));
+    cold_ = false;
+  }
+  goals_ = MakeGoalGeometry(goals, config_.cost);
+  for (int i = 0; i < config_.iterations_per_plan; ++i) Iterate();
+
+  const int n = config_.horizon_steps;
+  result->command = {u_v_[0], u_w_[0]};
+  result->trajectory.resize(static_cast<size_t>(n) + 1);
+  result->controls.resize(static_cast<size_t>(n));
+  result->trajectory[0] = state.pose;
+  result->trajectory_collision_step = -1;
+  for (int t = 0; t < n; ++t) {
+    const Twist2D u{u_v_[t], u_w_[t]};
+    result->controls[t] = u;
+    const Pose2D next = StepUnicycle(result->trajectory[t], u, config_.dt_s);
+    result->trajectory[t + 1] = next;
+    if (result->trajectory_collision_step < 0 &&
+        costmap.CostAt(static_cast<float>(next.x), static_cast<float>(next.y)) >= kLethalCost) {
+      result->trajectory_collision_step = t + 1;
+    }
+  }
+  result->min_cost = costs_.minCoeff();
+  result->collision_free_rollouts = static_cast<int>((first_collision_ == n).count());
+  result->effective_samples = 1.0 / static_cast<double>(weights_.square().sum());
+
+  // Warm start: drop the control being applied, repeat the last one.
+  for (int t = 0; t + 1 < n; ++t) {
+    u_v_[t] = u_v_[t + 1];
+    u_w_[t] = u_w_[t + 1];
+  }
+  costmap_ = nullptr;
+  return Status::Ok();
+}
+
+}  // namespace pace::planner

@@ -1,0 +1,168 @@
+#include "pace/planner/cost_terms.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace pace::planner {
+namespace {
+
+// 40 x 40 cells of 0.1 m: x, y in [-2, 2). One occupied cell (20, 0), centre (-1.95, 0.05); the square
+// x, y in [1, 2) unknown. Default costmap: radius 0.3, lethal within 0.35 m, band to 0.95 m, unknown 0.2.
+Costmap TestMap() {
+  OccupancyGrid g = OccupancyGrid::Filled(40, 40, 0.1f, kFree);
+  g.Set(20, 0, kOccupied);
+  for (int r = 30; r < 40; ++r) {
+    for (int c = 30; c < 40; ++c) g.Set(r, c, kUnknown);
+  }
+  return *Costmap::FromGrids(g, nullptr, CostmapConfig{});
+}
+
+// Three rollouts of four steps (rows: rollouts, columns: steps).
+struct Batch {
+  Eigen::ArrayXXf x{3, 4}, y{3, 4};
+  Batch() {
+    // Row 0 drives along y = 0 to G1 = (1, 0) and stays: free cells, cost 0.
+    x.row(0) << 0.0f, 0.5f, 1.0f, 1.0f;
+    y.row(0) << 0.0f, 0.0f, 0.0f, 0.0f;
+    // Row 1 sits in the unknown square at (1.5, 1.5).
+    x.row(1) << 1.5f, 1.5f, 1.5f, 1.5f;
+    y.row(1) << 1.5f, 1.5f, 1.5f, 1.5f;
+    // Row 2: free at step 0, on the occupied cell at step 1, then "through the wall" onto the goal.
+    x.row(2) << 0.0f, -1.95f, 1.0f, 1.0f;
+    y.row(2) << -1.5f, 0.05f, 0.0f, 0.0f;
+  }
+};
+
+TEST(CostTermsTest, ObstacleTermByHand) {
+  const Costmap map = TestMap();
+  const Batch b;
+  CostWeights w;  // obstacle 50, collision 1e7
+  Eigen::ArrayXf cost = Eigen::ArrayXf::Zero(3);
+  Eigen::ArrayXi tc(3);
+  AddObstacleCost(map, w, 0.1, b.x, b.y, 0, 3, cost, tc);
+  EXPECT_EQ(tc[0], 4);
+  EXPECT_EQ(tc[1], 4);
+  EXPECT_EQ(tc[2], 1);
+  EXPECT_FLOAT_EQ(cost[0], 0.0f);
+  EXPECT_NEAR(cost[1], 4 * 50 * 0.1 * 0.2, 1e-5);  // 4 steps x weight 50 x dt 0.1 x unknown 0.2 = 4
+  EXPECT_NEAR(cost[2], 3 * 1e7 / 4, 1.0);          // collision at step 1 of 4: pays 1e7 / 4 for steps 1..3
+}
+
+TEST(CostTermsTest, EarlierCollisionsCostMore) {
+  const Costmap map = TestMap();
+  Eigen::ArrayXXf x = Eigen::ArrayXXf::Constant(2, 4, -1.95f), y = Eigen::ArrayXXf::Constant(2, 4, 0.05f);
+  x(1, 0) = 0.0f;  // row 0 collides at step 0; row 1 is free for two steps and collides at step 2
+  x(1, 1) = 0.0f;
+  Eigen::ArrayXf cost = Eigen::ArrayXf::Zero(2);
+  Eigen::ArrayXi tc(2);
+  AddObstacleCost(map, CostWeights{}, 0.1, x, y, 0, 2, cost, tc);
+  EXPECT_EQ(tc[0], 0);
+  EXPECT_EQ(tc[1], 2);
+  EXPECT_NEAR(cost[0], 1e7, 4.0);      // 4 of 4 steps
+  EXPECT_NEAR(cost[1], 1e7 / 2, 2.0);  // 2 of 4 steps (the two free steps cost 0)
+}
+
+TEST(CostTermsTest, GoalAndTerminalTermsByHand) {
+  const Costmap map = TestMap();
+  const Batch b;
+  CostWeights w;  // goal 200 -> 200 * dt 0.1 = 20 per metre per step; terminal 200 per metre
+  Eigen::ArrayXf cost = Eigen::ArrayXf::Zero(3);
+  Eigen::ArrayXi tc(3), reached(3);
+  AddObstacleCost(map, w, 0.1, b.x, b.y, 0, 3, cost, tc);
+  cost.setZero();
+  const GoalGeometry g = MakeGoalGeometry({{1.0, 0.0}, std::nullopt}, w);
+  AddGoalCost(g, w, 0.1, b.x, b.y, tc, 0, 3, cost, reached);
+  // Row 0: D = 1, 0.5, 0, 0 -> 20 * 1.5 = 30; within 0.3 m of G1 at step 2 -> reached.
+  EXPECT_NEAR(cost[0], 30.0, 1e-4);
+  EXPECT_EQ(reached[0], 1);
+  // Row 1: D = sqrt(0.5^2 + 1.5^2) = 1.58114 at all 4 steps -> 20 * 6.32456 = 126.491.
+  EXPECT_NEAR(cost[1], 20.0 * 4 * std::sqrt(2.5), 1e-3);
+  EXPECT_EQ(reached[1], 0);
+  // Row 2: D(0, -1.5) = sqrt(1 + 2.25) = 1.80278, then frozen at the collision point (-1.95, 0.05):
+  // D = sqrt(2.95^2 + 0.05^2) = 2.95042 for steps 1..3 -> 20 * (1.80278 + 3 * 2.95042) = 213.08. The
+  // positions "through the wall" on the goal neither lower the cost nor count as reached.
+  EXPECT_NEAR(cost[2], 20.0 * (std::sqrt(3.25) + 3 * std::sqrt(2.95 * 2.95 + 0.0025)), 1e-3);
+  EXPECT_EQ(reached[2], 0);
+
+  Eigen::ArrayXf terminal = Eigen::ArrayXf::Zero(3);
+  AddTerminalCost(g, w, b.x, b.y, tc, reached, 0, 3, terminal);
+  EXPECT_FLOAT_EQ(terminal[0], 0.0f);                        // reached
+  EXPECT_NEAR(terminal[1], 200.0 * std::sqrt(2.5), 1e-3);    // neither: 200 * 1.58114 = 316.23
+  EXPECT_FLOAT_EQ(terminal[2], 0.0f);                        // collided
+}
+
+TEST(CostTermsTest, BlendedGoalDistanceByHandAndItsMinimumIsG2) {
+  CostWeights w;
+  w.level1_goal_share = 0.3;
+  const GoalGeometry g = MakeGoalGeometry({{0.0, 0.0}, Eigen::Vector2d(4.0, 0.0)}, w);
+  EXPECT_NEAR(GoalDistance(g, 2.0f, 0.0f), 0.3 * 2 + 0.7 * 2, 1e-6);
+  EXPECT_NEAR(GoalDistance(g, 4.0f, 0.0f), 0.3 * 4, 1e-6);  // at G2: beta |G1 - G2|
+  EXPECT_NEAR(GoalDistance(g, 0.0f, 0.0f), 0.7 * 4, 1e-6);  // at G1: (1 - beta) |G1 - G2|
+  EXPECT_NEAR(GoalDistance(g, 0.0f, 3.0f), 0.3 * 3 + 0.7 * 5, 1e-6);
+  // Brute force over a 0.05 m lattice: the minimum is at G2 (the triangle-inequality argument).
+  float best = 1e9f, bx = 0, by = 0;
+  for (float x = -3.0f; x <= 7.0f; x += 0.05f) {
+    for (float y = -4.0f; y <= 4.0f; y += 0.05f) {
+      const float d = GoalDistance(g, x, y);
+      if (d < best) best = d, bx = x, by = y;
+    }
+  }
+  EXPECT_NEAR(bx, 4.0f, 0.051f);
+  EXPECT_NEAR(by, 0.0f, 0.051f);
+  // Without G2 the distance is |p - G1|.
+  const GoalGeometry g1 = MakeGoalGeometry({{1.0, 1.0}, std::nullopt}, w);
+  EXPECT_NEAR(GoalDistance(g1, 4.0f, 5.0f), 5.0, 1e-6);
+}
+
+TEST(CostTermsTest, GoalTermReachesTheFinalGoalG2) {
+  // With G2 present, "reached" refers to G2: a row parked on G1 has not reached.
+  CostWeights w;
+  const GoalGeometry g = MakeGoalGeometry({{1.0, 0.0}, Eigen::Vector2d(1.0, 1.0)}, w);
+  Eigen::ArrayXXf x = Eigen::ArrayXXf::Constant(2, 3, 1.0f), y(2, 3);
+  y.row(0).setConstant(0.0f);
+  y.row(1).setConstant(1.0f);
+  Eigen::ArrayXi tc = Eigen::ArrayXi::Constant(2, 3), reached(2);
+  Eigen::ArrayXf cost = Eigen::ArrayXf::Zero(2);
+  AddGoalCost(g, w, 0.1, x, y, tc, 0, 2, cost, reached);
+  EXPECT_EQ(reached[0], 0);
+  EXPECT_EQ(reached[1], 1);
+  // Row 0 on G1: D = 0.7 * 1 per step; row 1 on G2: D = 0.3 * 1. Three steps at 20 per metre.
+  EXPECT_NEAR(cost[0], 3 * 20 * 0.7, 1e-4);
+  EXPECT_NEAR(cost[1], 3 * 20 * 0.3, 1e-4);
+}
+
+TEST(CostTermsTest, ControlTermByHand) {
+  // Previous command (1, 0); v = 1, 2, 2, 0 -> dv^2 = 0, 1, 0, 4 = 5; omega = 0, .5, .5, .5 ->
+  // dw^2 = 0, .25, 0, 0 = .25. Weights 0.5 each: 0.5 * 5 + 0.5 * 0.25 = 2.625.
+  Eigen::ArrayXXf v(1, 4), om(1, 4);
+  v << 1.0f, 2.0f, 2.0f, 0.0f;
+  om << 0.0f, 0.5f, 0.5f, 0.5f;
+  Eigen::ArrayXf cost = Eigen::ArrayXf::Constant(1, 1.0f);
+  AddControlCost(CostWeights{}, {1.0, 0.0}, v, om, 0, 1, cost);
+  EXPECT_NEAR(cost[0], 1.0 + 2.625, 1e-6);  // adds to what is there
+}
+
+TEST(CostTermsTest, TermsTouchOnlyTheirRows) {
+  const Costmap map = TestMap();
+  const Batch b;
+  Eigen::ArrayXf cost = Eigen::ArrayXf::Constant(3, -1.0f);
+  Eigen::ArrayXi tc = Eigen::ArrayXi::Constant(3, -7), reached = Eigen::ArrayXi::Constant(3, -7);
+  AddObstacleCost(map, CostWeights{}, 0.1, b.x, b.y, 1, 2, cost, tc);
+  EXPECT_EQ(cost[0], -1.0f);
+  EXPECT_EQ(cost[2], -1.0f);
+  EXPECT_EQ(tc[0], -7);
+  EXPECT_EQ(tc[1], 4);
+}
+
+TEST(CostTermsTest, ValidateNamesTheField) {
+  CostWeights w;
+  w.level1_goal_share = 0.5;  // the blend's minimum would no longer be unique
+  EXPECT_NE(w.Validate("planner.cost").message().find("planner.cost.level1_goal_share"), std::string::npos);
+  w = CostWeights{};
+  w.goal_weight = std::nan("");
+  EXPECT_NE(w.Validate().message().find("goal_weight"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pace::planner
