@@ -7,7 +7,10 @@
 //   distance bin from the arc length d to the turn: short d < 5 m, medium d < 10 m, long d >= 10 m.
 // Instructions come in order (the next turn first). The forecaster reads at most kMaxInstructionSlots.
 //
-//   pace::Instruction sharp_right{pace::Direction::kRight, 2, pace::DistanceBin::kShort};
+//   pace::Instruction sharp_right;                     // "sharp right in 5 m"
+//   sharp_right.direction = pace::Direction::kRight;
+//   sharp_right.severity = 2;
+//   sharp_right.distance = pace::DistanceBin::kMedium;  // 5 m is medium: short is under 5 m
 //   sharp_right.distance_m = 5.0;
 //   PACE_RETURN_IF_ERROR(pace::ValidateInstruction(sharp_right));
 //
