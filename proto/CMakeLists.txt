@@ -5,6 +5,7 @@ set(PACE_PROTOS
   ${CMAKE_CURRENT_SOURCE_DIR}/pace/v1/forecaster.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/pace/v1/language.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/pace/v1/fleet.proto
+  ${CMAKE_CURRENT_SOURCE_DIR}/grpc/health/v1/health.proto
 )
 set(PACE_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${PACE_PROTO_OUT})  # protobuf_generate needs its output directory to exist

@@ -1,8 +1,22 @@
 # pace::server — the gRPC service: batching, robot connections, supervisor routing, auth, health.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PACE_SERVER_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+
 add_library(pace_server
+  src/batcher.cpp
   src/config.cpp
+  src/metrics.cpp
+  src/server.cpp
 )
 add_library(pace::server ALIAS pace_server)
 target_include_directories(pace_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(pace_server PUBLIC pace::core pace::proto pace::models)
+target_link_libraries(pace_server
+  PUBLIC pace::core pace::proto pace::models pace::language
+  PRIVATE gRPC::grpc++_reflection spdlog::spdlog PkgConfig::PACE_SERVER_HTTPLIB)
 pace_warnings(pace_server)
+
+add_executable(pace-server tools/pace_server_main.cpp)
+target_link_libraries(pace-server PRIVATE pace::server CLI11::CLI11 spdlog::spdlog)
+# The shipped model in this source tree is the default; PACE_MODEL_DIR or --model override it.
+target_compile_definitions(pace-server PRIVATE PACE_DEFAULT_MODEL_DIR="${CMAKE_SOURCE_DIR}/models/weights/compact")
+pace_warnings(pace-server)

@@ -1,1 +1,20 @@
 pace_add_test(server_config_test SOURCES config_test.cpp LIBS pace::server)
+
+if(PACE_BUILD_MODELS)
+  # These run a real pace-server on a loopback port the OS picks, with the model exported by the
+  # models.make_test_model fixture (tests/models/), and talk to it with real gRPC clients.
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(PACE_TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+  pace_add_test(batcher_test SOURCES batcher_test.cpp LIBS pace::server
+                PROPERTIES FIXTURES_REQUIRED test_model)
+  pace_add_test(server_test SOURCES server_test.cpp LIBS pace::server pace::proto PkgConfig::PACE_TEST_HTTPLIB
+                PROPERTIES FIXTURES_REQUIRED test_model)
+
+  # A client in another language, written from the .proto alone: protoc's Python messages and a plain
+  # grpcio channel (python3-grpcio), against a pace-server process.
+  add_test(NAME python.grpc_client_smoke
+           COMMAND ${PACE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python_client_smoke.py
+                   --server $<TARGET_FILE:pace-server> --model ${CMAKE_BINARY_DIR}/test_model/model
+                   --proto-dir ${CMAKE_SOURCE_DIR}/proto --work ${CMAKE_CURRENT_BINARY_DIR}/python_client)
+  set_tests_properties(python.grpc_client_smoke PROPERTIES FIXTURES_REQUIRED test_model TIMEOUT 180)
+endif()

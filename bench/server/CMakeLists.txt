@@ -1,0 +1,5 @@
+if(PACE_BUILD_MODELS)
+  add_executable(pace-load pace_load.cpp)
+  target_link_libraries(pace-load PRIVATE pace::proto pace::models CLI11::CLI11)
+  pace_warnings(pace-load)
+endif()

@@ -1,0 +1,80 @@
+// pace/server/batcher.h — the dynamic batcher: requests from every caller run together.
+//
+// Requests queue up to `queue_capacity`; one worker thread takes up to `max_batch_size` of them at a time,
+// waiting at most `max_queue_delay_ms` after the oldest arrived for the batch to fill (Triton's dynamic
+// batching), and runs the batch in one forward pass. Inference therefore never runs on a gRPC thread.
+// A full queue refuses at once (RESOURCE_EXHAUSTED, "server overloaded"); a request whose deadline passed
+// or whose caller cancelled while it waited is answered without being computed.
+//
+//   auto batcher = Batcher::Create(options, [&](const auto& batch) { return runtime->Run(batch); }, &metrics);
+//   Status accepted = (*batcher)->Submit(std::move(item));   // item.done runs later, exactly once
+//
+// Threading: Submit() from any thread. `done` callbacks run on the worker thread and must not block.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "pace/core/forecast.h"
+#include "pace/core/status.h"
+#include "pace/models/runtime.h"
+#include "pace/server/metrics.h"
+
+namespace pace::server {
+
+using Clock = std::chrono::steady_clock;
+
+struct BatcherOptions {
+  int max_batch_size = 8;           // most requests per forward pass
+  double max_queue_delay_ms = 2.0;  // longest the oldest request waits for the batch to fill
+  int queue_capacity = 64;          // requests waiting beyond this are refused
+
+  Status Validate() const;
+};
+
+struct BatchItem {
+  models::ForecastInput input;
+  Clock::time_point deadline = Clock::time_point::max();  // not computed after this
+  std::function<bool()> cancelled;                          // optional: true when the caller gave up
+  std::function<void(StatusOr<Forecast>)> done;             // called exactly once if Submit() accepted
+  Clock::time_point enqueued{};                             // set by Submit()
+};
+
+class Batcher {
+ public:
+  using RunFn = std::function<StatusOr<std::vector<Forecast>>(const std::vector<models::ForecastInput>&)>;
+
+  static StatusOr<std::unique_ptr<Batcher>> Create(const BatcherOptions& options, RunFn run, Metrics* metrics);
+  ~Batcher();  // Shutdown()
+
+  // OK: queued, `done` will be called. RESOURCE_EXHAUSTED (queue full) or UNAVAILABLE (shutting down):
+  // refused, `done` is not called.
+  Status Submit(BatchItem item);
+
+  // Stops accepting, runs everything already queued, and joins the worker. Idempotent.
+  void Shutdown();
+
+  int depth() const;
+
+ private:
+  Batcher(const BatcherOptions& options, RunFn run, Metrics* metrics);
+  void Loop();
+  void RunBatch(std::vector<BatchItem>& batch);
+
+  const BatcherOptions options_;
+  const RunFn run_;
+  Metrics* const metrics_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<BatchItem> queue_;
+  bool stopping_ = false;
+  std::thread worker_;
+};
+
+}  // namespace pace::server

@@ -1,0 +1,118 @@
+#include "pace/server/batcher.h"
+
+#include "pace/core/config.h"
+
+namespace pace::server {
+
+Status BatcherOptions::Validate() const {
+  PACE_RETURN_IF_ERROR(CheckCount("max_batch_size", max_batch_size, 1, models::ForecasterRuntime::kMaxBatch));
+  PACE_RETURN_IF_ERROR(CheckInRange("max_queue_delay_ms", max_queue_delay_ms, 0.0, 1000.0));
+  PACE_RETURN_IF_ERROR(CheckCount("queue_capacity", queue_capacity, 1, 1 << 20));
+  return Status::Ok();
+}
+
+StatusOr<std::unique_ptr<Batcher>> Batcher::Create(const BatcherOptions& options, RunFn run, Metrics* metrics) {
+  PACE_RETURN_IF_ERROR(options.Validate());
+  if (!run) return InvalidArgumentError("batcher: no run function");
+  std::unique_ptr<Batcher> b(new Batcher(options, std::move(run), metrics));
+  b->worker_ = std::thread([p = b.get()] { p->Loop(); });
+  return b;
+}
+
+Batcher::Batcher(const BatcherOptions& options, RunFn run, Metrics* metrics)
+    : options_(options), run_(std::move(run)), metrics_(metrics) {}
+
+Batcher::~Batcher() { Shutdown(); }
+
+Status Batcher::Submit(BatchItem item) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (stopping_) return UnavailableError("server is shutting down");
+  if (static_cast<int>(queue_.size()) >= options_.queue_capacity) {
+    if (metrics_) metrics_->CountRejected("overloaded");
+    return ResourceExhaustedError("server overloaded: " + std::to_string(queue_.size()) +
+                                  " forecast requests already queued (capacity " +
+                                  std::to_string(options_.queue_capacity) + "); retry with backoff");
+  }
+  item.enqueued = Clock::now();
+  queue_.push_back(std::move(item));
+  if (metrics_) metrics_->SetQueueDepth(static_cast<int>(queue_.size()));
+  cv_.notify_one();
+  return Status::Ok();
+}
+
+void Batcher::Shutdown() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (stopping_ && !worker_.joinable()) return;
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (worker_.joinable()) worker_.join();
+}
+
+int Batcher::depth() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return static_cast<int>(queue_.size());
+}
+
+void Batcher::Loop() {
+  const auto max_delay = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double, std::milli>(options_.max_queue_delay_ms));
+  std::vector<BatchItem> batch;
+  batch.reserve(options_.max_batch_size);
+  for (;;) {
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      cv_.wait(lock, [&] { return !queue_.empty() || stopping_; });
+      if (queue_.empty()) return;  // stopping and drained
+      // Let the batch fill until the oldest request has waited max_delay (no waiting when draining).
+      const Clock::time_point fire_at = queue_.front().enqueued + max_delay;
+      while (!stopping_ && static_cast<int>(queue_.size()) < options_.max_batch_size && Clock::now() < fire_at) {
+        cv_.wait_until(lock, fire_at);
+      }
+      const size_t n = std::min(queue_.size(), static_cast<size_t>(options_.max_batch_size));
+      for (size_t i = 0; i < n; ++i) {
+        batch.push_back(std::move(queue_.front()));
+        queue_.pop_front();
+      }
+      if (metrics_) metrics_->SetQueueDepth(static_cast<int>(queue_.size()));
+    }
+    RunBatch(batch);
+    batch.clear();
+  }
+}
+
+void Batcher::RunBatch(std::vector<BatchItem>& batch) {
+  const Clock::time_point start = Clock::now();
+  std::vector<models::ForecastInput> inputs;
+  std::vector<BatchItem*> live;
+  inputs.reserve(batch.size());
+  for (BatchItem& item : batch) {
+    if (start > item.deadline) {
+      if (metrics_) metrics_->CountRejected("deadline_exceeded");
+      item.done(Status(StatusCode::kDeadlineExceeded, "deadline passed while the request was queued"));
+    } else if (item.cancelled && item.cancelled()) {
+      if (metrics_) metrics_->CountRejected("cancelled");
+      item.done(Status(StatusCode::kCancelled, "cancelled by the caller while queued"));
+    } else {
+      inputs.push_back(std::move(item.input));
+      live.push_back(&item);
+    }
+  }
+  if (live.empty()) return;
+  StatusOr<std::vector<Forecast>> out = run_(inputs);
+  if (!out.ok() || out->size() != live.size()) {
+    const Status s = out.ok() ? InternalError("model returned the wrong number of forecasts") : out.status();
+    for (BatchItem* item : live) item->done(s);
+    return;
+  }
+  if (metrics_) metrics_->ObserveBatch(static_cast<int>(live.size()), live.empty() ? 0.0 : (*out)[0].compute_ms);
+  for (size_t i = 0; i < live.size(); ++i) {
+    Forecast& f = (*out)[i];
+    f.queue_ms = std::chrono::duration<double, std::milli>(start - live[i]->enqueued).count();
+    if (metrics_) metrics_->ObserveQueueMs(f.queue_ms);
+    live[i]->done(std::move(f));
+  }
+}
+
+}  // namespace pace::server

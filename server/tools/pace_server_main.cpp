@@ -1,0 +1,58 @@
+// pace-server: the forecasting service. See server/README.md for flags and the config file.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+#include <cstdlib>
+#include <iostream>
+
+#include "pace/core/version.h"
+#include "pace/server/server.h"
+
+int main(int argc, char** argv) {
+  pace::server::ServerConfig config;
+  if (const char* env = std::getenv("PACE_MODEL_DIR")) config.model_path = env;
+#ifdef PACE_DEFAULT_MODEL_DIR
+  else config.model_path = PACE_DEFAULT_MODEL_DIR;
+#endif
+  CLI::App app{"pace-server: Level-2 map and subgoal forecasts for robots, over gRPC"};
+  app.set_version_flag("--version", pace::kVersionString);
+  app.set_config("--config", "", "optional config file (TOML/INI: the long flag names as keys)");
+  app.allow_config_extras(false);
+  std::string log_level = "info";
+  app.add_option("--listen", config.listen, "gRPC address HOST:PORT (port 0: the OS chooses)")->capture_default_str();
+  app.add_option("--metrics-listen", config.metrics_listen, "Prometheus metrics HOST:PORT; empty disables")
+      ->capture_default_str();
+  app.add_option("--model", config.model_path, "exported model directory (model.json, forecaster.ts)")
+      ->capture_default_str();
+  app.add_option("--max-batch-size", config.max_batch_size, "most requests per forward pass")->capture_default_str();
+  app.add_option("--max-queue-delay-ms", config.max_queue_delay_ms, "longest wait for a batch to fill")
+      ->capture_default_str();
+  app.add_option("--queue-capacity", config.queue_capacity, "queued requests beyond this: RESOURCE_EXHAUSTED")
+      ->capture_default_str();
+  app.add_option("--threads", config.intra_op_threads, "libtorch intra-op threads")->capture_default_str();
+  app.add_option("--max-message-bytes", config.max_message_bytes, "largest request accepted")->capture_default_str();
+  app.add_option("--shutdown-grace-s", config.shutdown_grace_s, "time for in-flight work on SIGTERM")
+      ->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  spdlog::set_level(spdlog::level::from_str(log_level));
+
+  // Block SIGINT/SIGTERM before any thread starts, so only the sigwait below receives them.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  auto server = pace::server::PaceServer::Start(config);
+  if (!server.ok()) {
+    std::cerr << "pace-server: " << server.status().ToString() << "\n";
+    return 2;
+  }
+  int sig = 0;
+  sigwait(&signals, &sig);
+  spdlog::info("received {}", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+  (*server)->Shutdown();
+  return 0;
+}

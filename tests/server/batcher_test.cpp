@@ -1,0 +1,161 @@
+// The dynamic batcher with the real runtime (the exported test model): batching, bounds, deadlines.
+#include "pace/server/batcher.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <future>
+
+namespace pace::server {
+namespace {
+
+std::unique_ptr<models::ForecasterRuntime> LoadRuntime() {
+  models::RuntimeOptions o;
+  o.model_dir = std::string(PACE_BINARY_DIR) + "/test_model/model";
+  o.intra_op_threads = 1;
+  o.precision = models::Precision::kFloat32;
+  auto rt = models::ForecasterRuntime::Load(o);
+  EXPECT_TRUE(rt.ok()) << rt.status().ToString();
+  return rt.ok() ? *std::move(rt) : nullptr;
+}
+
+models::ForecastInput Input(int seed) {
+  models::ForecastInput in;
+  in.level1 = OccupancyGrid::Filled(240, 240, 0.1f, kUnknown);
+  for (int r = 100; r < 140; ++r) {
+    for (int c = 100 + seed; c < 180; ++c) in.level1.Set(r, c, kFree);
+  }
+  return in;
+}
+
+// Counts what reaches the real runtime, so tests can see which requests were computed and how batched.
+struct CountingRun {
+  models::ForecasterRuntime* runtime;
+  std::atomic<int> calls{0};
+  std::atomic<int> inputs{0};
+  std::atomic<int> largest{0};
+  StatusOr<std::vector<Forecast>> operator()(const std::vector<models::ForecastInput>& batch) {
+    ++calls;
+    inputs += static_cast<int>(batch.size());
+    largest = std::max<int>(largest, static_cast<int>(batch.size()));
+    return runtime->Run(batch);
+  }
+};
+
+TEST(BatcherTest, RequestsArrivingTogetherRunInOneBatch) {
+  auto rt = LoadRuntime();
+  ASSERT_NE(rt, nullptr);
+  CountingRun counter{rt.get()};
+  BatcherOptions o;
+  o.max_batch_size = 4;
+  o.max_queue_delay_ms = 1000;  // long enough that the 4 submissions below land in the same batch
+  Metrics metrics;
+  auto b = Batcher::Create(o, [&](const auto& in) { return counter(in); }, &metrics);
+  ASSERT_TRUE(b.ok());
+  std::vector<std::promise<StatusOr<Forecast>>> results(4);
+  for (int i = 0; i < 4; ++i) {
+    BatchItem item;
+    item.input = Input(i);
+    item.done = [&results, i](StatusOr<Forecast> f) { results[i].set_value(std::move(f)); };
+    ASSERT_TRUE((*b)->Submit(std::move(item)).ok());
+  }
+  for (int i = 0; i < 4; ++i) {
+    StatusOr<Forecast> f = results[i].get_future().get();
+    ASSERT_TRUE(f.ok()) << f.status().ToString();
+    EXPECT_EQ(f->batch_size, 4u);  // the batch filled to max_batch_size, so it ran before the delay ran out
+    EXPECT_GE(f->queue_ms, 0.0);
+  }
+  EXPECT_EQ(counter.calls.load(), 1);
+  EXPECT_DOUBLE_EQ(metrics.MeanBatchSize(), 4.0);
+}
+
+TEST(BatcherTest, ExpiredRequestsAreNotComputed) {
+  auto rt = LoadRuntime();
+  ASSERT_NE(rt, nullptr);
+  CountingRun counter{rt.get()};
+  BatcherOptions o;
+  o.max_batch_size = 2;
+  o.max_queue_delay_ms = 50;
+  auto b = Batcher::Create(o, [&](const auto& in) { return counter(in); }, nullptr);
+  ASSERT_TRUE(b.ok());
+  std::promise<StatusOr<Forecast>> expired, live;
+  BatchItem late;
+  late.input = Input(0);
+  late.deadline = Clock::now() - std::chrono::milliseconds(1);  // already passed
+  late.done = [&](StatusOr<Forecast> f) { expired.set_value(std::move(f)); };
+  BatchItem fine;
+  fine.input = Input(1);
+  fine.done = [&](StatusOr<Forecast> f) { live.set_value(std::move(f)); };
+  ASSERT_TRUE((*b)->Submit(std::move(late)).ok());
+  ASSERT_TRUE((*b)->Submit(std::move(fine)).ok());
+  EXPECT_EQ(expired.get_future().get().status().code(), StatusCode::kDeadlineExceeded);
+  StatusOr<Forecast> f = live.get_future().get();
+  ASSERT_TRUE(f.ok());
+  EXPECT_EQ(f->batch_size, 1u);        // the expired one was dropped before the forward pass
+  EXPECT_EQ(counter.inputs.load(), 1);
+}
+
+TEST(BatcherTest, CancelledRequestsAreNotComputed) {
+  auto rt = LoadRuntime();
+  ASSERT_NE(rt, nullptr);
+  CountingRun counter{rt.get()};
+  auto b = Batcher::Create(BatcherOptions{}, [&](const auto& in) { return counter(in); }, nullptr);
+  ASSERT_TRUE(b.ok());
+  std::promise<StatusOr<Forecast>> p;
+  BatchItem item;
+  item.input = Input(0);
+  item.cancelled = [] { return true; };
+  item.done = [&](StatusOr<Forecast> f) { p.set_value(std::move(f)); };
+  ASSERT_TRUE((*b)->Submit(std::move(item)).ok());
+  EXPECT_EQ(p.get_future().get().status().code(), StatusCode::kCancelled);
+  EXPECT_EQ(counter.calls.load(), 0);
+}
+
+TEST(BatcherTest, FullQueueRefusesAtOnceAndShutdownDrains) {
+  auto rt = LoadRuntime();
+  ASSERT_NE(rt, nullptr);
+  std::promise<void> release;
+  std::shared_future<void> gate = release.get_future().share();
+  // The first batch blocks on `gate`, so the queue behind it fills deterministically.
+  std::atomic<bool> first{true};
+  auto run = [&](const std::vector<models::ForecastInput>& in) {
+    if (first.exchange(false)) gate.wait();
+    return rt->Run(in);
+  };
+  BatcherOptions o;
+  o.max_batch_size = 1;
+  o.max_queue_delay_ms = 0;
+  o.queue_capacity = 2;
+  Metrics metrics;
+  auto b = Batcher::Create(o, run, &metrics);
+  ASSERT_TRUE(b.ok());
+  std::atomic<int> ok{0};
+  auto submit = [&] {
+    BatchItem item;
+    item.input = Input(0);
+    item.done = [&](StatusOr<Forecast> f) { ok += f.ok(); };
+    return (*b)->Submit(std::move(item));
+  };
+  ASSERT_TRUE(submit().ok());  // taken by the worker (blocked in run)...
+  while ((*b)->depth() != 0) std::this_thread::yield();  // ...once it has left the queue
+  ASSERT_TRUE(submit().ok());  // queued: 1
+  ASSERT_TRUE(submit().ok());  // queued: 2 = capacity
+  Status refused = submit();
+  EXPECT_EQ(refused.code(), StatusCode::kResourceExhausted);
+  EXPECT_NE(refused.message().find("server overloaded"), std::string::npos);
+  release.set_value();
+  (*b)->Shutdown();            // drains: all three accepted requests are computed
+  EXPECT_EQ(ok.load(), 3);
+  EXPECT_EQ(submit().code(), StatusCode::kUnavailable);
+}
+
+TEST(BatcherTest, BadOptions) {
+  BatcherOptions o;
+  o.max_batch_size = 0;
+  auto b = Batcher::Create(o, [](const auto&) { return StatusOr<std::vector<Forecast>>(std::vector<Forecast>{}); },
+                           nullptr);
+  EXPECT_EQ(b.status().message(), "max_batch_size = 0 must be in 1..256");
+}
+
+}  // namespace
+}  // namespace pace::server
