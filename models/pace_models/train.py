@@ -137,6 +137,7 @@ def main(argv=None):
     ap.add_argument("--checkpoint-every", type=int, default=200, help="steps between checkpoints")
     ap.add_argument("--val-samples", type=int, default=256)
     ap.add_argument("--log-every", type=int, default=20)
+    ap.add_argument("--step-log", default=None, help="append 'step,loss' per step to this CSV (tests, plots)")
     args = ap.parse_args(argv)
 
     if args.threads > 0:
@@ -193,6 +194,9 @@ def main(argv=None):
             opt.step()
             state["step"] += 1
             state["pos"] += args.batch_size
+            if args.step_log:
+                with open(args.step_log, "a") as f:
+                    f.write(f"{state['step']},{parts['loss']:.6f}\n")
             done_since += 1
             for k, v in parts.items():
                 running[k] = 0.9 * running.get(k, v) + 0.1 * v

@@ -15,3 +15,12 @@ if(PACE_BUILD_MODELS)
   pace_add_test(runtime_test SOURCES runtime_test.cpp LIBS pace::models
                 PROPERTIES FIXTURES_REQUIRED test_model)
 endif()
+
+if(TARGET pace-datagen)
+  # A real, tiny training run on data the project's own generator makes (loss must fall; resume; export).
+  add_test(NAME python.tiny_training
+           COMMAND ${PACE_PYTHON} -m unittest -v tests.models.test_training
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(python.tiny_training PROPERTIES TIMEOUT 900 ENVIRONMENT
+    "PACE_DATAGEN=$<TARGET_FILE:pace-datagen>;PACE_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/tiny_training")
+endif()

@@ -1,0 +1,174 @@
+"""pace-eval-forecast: the forecaster on the held-out test split (worlds never seen in training).
+
+  pace-eval-forecast --model models/weights/compact --data DATA --out DIR [--max-samples 2000]
+
+Evaluates the exported TorchScript (the artifact the service serves) and prints a markdown table; writes
+DIR/metrics.json (one object per row), DIR/metrics.md and a PNG gallery DIR/gallery/*.png.
+Rows:
+  level1-copy        Level-2 := Level-1; subgoal := G1 (what a robot without forecasts has)
+  heuristic-subgoal  Level-2 := Level-1; subgoal := the Level-1 frontier point best matching the first
+                     instruction's direction (bearing closest to the turn's expected heading, farthest on ties)
+  model-null         the model with instructions withheld (the null, all-zero encoding)
+  model              the model with the instructions
+Metrics: IoU per class over the whole grid, and over the forecast region (cells unknown in Level-1);
+subgoal error in metres against G2 (median, p90) and the fraction within 1 m.
+"""
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+import torch
+
+from . import dataset, encoding, png
+
+CLASSES = ("unknown", "free", "occupied")
+# Expected heading change for each severity: the middle of its bin (REFERENCE section 1), degrees.
+SEVERITY_MID_DEG = {1: 165.0, 2: 135.0, 3: 105.0, 4: 75.0, 5: 45.0, 6: 15.0}
+
+
+def frontier_cells(level1):
+    """Free cells with an unknown 4-neighbour (REFERENCE section 1's frontier)."""
+    free = level1 == 0
+    unk = level1 == -1
+    nb = np.zeros_like(unk)
+    nb[1:, :] |= unk[:-1, :]
+    nb[:-1, :] |= unk[1:, :]
+    nb[:, 1:] |= unk[:, :-1]
+    nb[:, :-1] |= unk[:, 1:]
+    return np.argwhere(free & nb)
+
+
+def heuristic_subgoal(level1, triples, g1):
+    cells = frontier_cells(level1)
+    if len(cells) == 0 or triples[0][0] == 0:
+        return np.asarray(g1, dtype=np.float64)
+    direction, severity = int(triples[0][0]), int(triples[0][1])
+    turn = np.deg2rad(SEVERITY_MID_DEG.get(severity, 90.0))
+    want = 0.0 if direction == 1 else (turn if direction == 2 else -turn)
+    xy = np.stack([(cells[:, 1] + 0.5 - 120) * 0.1, (cells[:, 0] + 0.5 - 120) * 0.1], axis=1)
+    bearing = np.arctan2(xy[:, 1], xy[:, 0])
+    diff = np.abs(np.angle(np.exp(1j * (bearing - want))))
+    dist = np.linalg.norm(xy, axis=1)
+    best = np.lexsort((-dist, np.round(diff, 2)))[0]
+    return xy[best]
+
+
+class Accumulator:
+    def __init__(self, name):
+        self.name = name
+        self.inter = np.zeros((2, 3))
+        self.union = np.zeros((2, 3))
+        self.errors = []
+
+    def add(self, pred, truth, level1, subgoal, g2):
+        region = level1 == -1
+        for k, cls in enumerate((-1, 0, 1)):
+            p, t = pred == cls, truth == cls
+            self.inter[0, k] += np.sum(p & t)
+            self.union[0, k] += np.sum(p | t)
+            self.inter[1, k] += np.sum(p & t & region)
+            self.union[1, k] += np.sum((p | t) & region)
+        self.errors.append(float(np.linalg.norm(np.asarray(subgoal) - g2)))
+
+    def result(self):
+        iou = self.inter / np.maximum(self.union, 1)
+        e = np.array(self.errors)
+        row = {"row": self.name, "samples": len(e)}
+        for k, c in enumerate(CLASSES):
+            row[f"iou_{c}"] = round(float(iou[0, k]), 4)
+        for k, c in enumerate(CLASSES):
+            row[f"forecast_iou_{c}"] = round(float(iou[1, k]), 4)
+        row["subgoal_err_median_m"] = round(float(np.median(e)), 3)
+        row["subgoal_err_p90_m"] = round(float(np.percentile(e, 90)), 3)
+        row["subgoal_within_1m"] = round(float(np.mean(e < 1.0)), 4)
+        return row
+
+
+def markdown(rows, meta):
+    head = ["row", "IoU unk", "IoU free", "IoU occ", "fc IoU unk", "fc IoU free", "fc IoU occ",
+            "G2 err median (m)", "G2 err p90 (m)", "G2 within 1 m"]
+    keys = ["row", "iou_unknown", "iou_free", "iou_occupied", "forecast_iou_unknown", "forecast_iou_free",
+            "forecast_iou_occupied", "subgoal_err_median_m", "subgoal_err_p90_m", "subgoal_within_1m"]
+    lines = [f"Model {meta.get('model_version', '?')} on {rows[0]['samples']} held-out test samples "
+             "(fc = forecast region: cells unknown in Level-1)", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        lines.append("| " + " | ".join(str(r[k]) for k in keys) + " |")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--model", required=True, help="exported model directory")
+    ap.add_argument("--data", required=True, help="pace-datagen output (its test split is used)")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--split", default="test")
+    ap.add_argument("--max-samples", type=int, default=2000)
+    ap.add_argument("--batch-size", type=int, default=8)
+    ap.add_argument("--gallery", type=int, default=12, help="samples drawn into the gallery")
+    ap.add_argument("--threads", type=int, default=0)
+    ap.add_argument("--precision", default="fp32", choices=["fp32", "bf16"])
+    args = ap.parse_args(argv)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    os.makedirs(os.path.join(args.out, "gallery"), exist_ok=True)
+    meta = json.load(open(os.path.join(args.model, "model.json")))
+    ts = "forecaster_bf16.ts" if args.precision == "bf16" else "forecaster.ts"
+    module = torch.jit.load(os.path.join(args.model, ts))
+    split = dataset.Split(args.data, args.split)
+    n = min(len(split), args.max_samples)
+    idx = np.linspace(0, len(split) - 1, n).astype(np.int64)
+    gallery_idx = set(idx[np.linspace(0, n - 1, min(args.gallery, n)).astype(np.int64)].tolist())
+    acc = {k: Accumulator(k) for k in ("level1-copy", "heuristic-subgoal", "model-null", "model")}
+    t0 = time.time()
+    for s in range(0, n, args.batch_size):
+        ids = idx[s:s + args.batch_size]
+        b = split.batch(ids)
+        enc = torch.from_numpy(encoding.encode_batch(b["instructions"]))
+        l1 = torch.from_numpy(b["level1"].astype(np.int8))
+        with torch.no_grad():
+            cls, _, heat = module(l1, enc)
+            cls0, _, heat0 = module(l1, torch.zeros_like(enc))
+        for j, i in enumerate(ids):
+            level1, level2, g2 = b["level1"][j], b["level2"][j], b["subgoal_l2"][j]
+            acc["level1-copy"].add(level1, level2, level1, b["subgoal_l1"][j], g2)
+            hs = heuristic_subgoal(level1, b["instructions"][j], b["subgoal_l1"][j])
+            acc["heuristic-subgoal"].add(level1, level2, level1, hs, g2)
+            p0, _ = dataset.heatmap_peak_m(heat0[j].numpy())
+            acc["model-null"].add(cls0[j].numpy(), level2, level1, p0, g2)
+            p, _ = dataset.heatmap_peak_m(heat[j].numpy())
+            acc["model"].add(cls[j].numpy(), level2, level1, p, g2)
+            if int(i) in gallery_idx:
+                panels = [png.grid_to_rgb(level1), png.grid_to_rgb(level2), png.grid_to_rgb(cls[j].numpy()),
+                          png.grid_to_rgb(cls0[j].numpy())]
+                for k, panel in enumerate(panels):
+                    png.mark(panel, g2, (255, 40, 40))
+                    if k == 2:
+                        png.mark(panel, p, (40, 255, 40))
+                    if k == 3:
+                        png.mark(panel, p0, (40, 255, 40))
+                sep = np.full((240, 4, 3), 255, np.uint8)
+                row = np.concatenate(sum(([pnl, sep] for pnl in panels), [])[:-1], axis=1)
+                png.write_png(os.path.join(args.out, "gallery", f"sample-{int(i):06d}.png"), row)
+        done = s + len(ids)
+        if done % (args.batch_size * 25) == 0 or done == n:
+            rate = done / (time.time() - t0)
+            print(f"{done}/{n} samples, {rate:.1f}/s, ETA {(n - done) / rate / 60:.1f} min", file=sys.stderr, flush=True)
+    rows = [a.result() for a in acc.values()]
+    result = {"model_version": meta.get("model_version"), "split": args.split, "data": os.path.abspath(args.data),
+              "data_manifest_sha256": dataset.manifest_hash(args.data), "precision": args.precision, "rows": rows}
+    with open(os.path.join(args.out, "metrics.json"), "w") as f:
+        json.dump(result, f, indent=2)
+    table = markdown(rows, meta)
+    with open(os.path.join(args.out, "metrics.md"), "w") as f:
+        f.write(table + "\n\nGallery panels: Level-1 | true Level-2 | predicted Level-2 | predicted with null "
+                "instruction. Red cross: true G2; green: predicted.\n")
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
