@@ -15,7 +15,7 @@ endfunction()
 
 add_subdirectory(core)
 # Each module's tests live beside the others; a module folder is picked up when it has a CMakeLists.txt.
-foreach(module sim planner language models proto server client bench)
+foreach(module sim planner language models proto server client bench layout)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt AND NOT module IN_LIST PACE_EXCLUDE_MODULES)
     if(module STREQUAL "proto" OR module STREQUAL "server" OR module STREQUAL "client")
       if(NOT PACE_BUILD_SERVICE)

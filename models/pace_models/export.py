@@ -83,6 +83,7 @@ def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
         "name": name, "version": str(version), "model_version": f"{name}/{version}",
         "created_utc": datetime.datetime.utcnow().replace(microsecond=0).isoformat() + "Z",
         "torch": torch.__version__, "config": cfg.to_json(), "parameters": networks.count_parameters(model),
+        "macs_per_sample": networks.count_macs(model),
         "encoding": encoding_layout(),
         "input": {"level1": "int8 (B, 240, 240), -1/0/1, robot frame, core/grid.h raster",
                   "encoding": f"float32 (B, {encoding.ENCODING_SIZE})"},

@@ -223,6 +223,26 @@ class ExportedForecaster(nn.Module):
         return (cls - 1).to(torch.int8), conf, torch.sigmoid(heat_logits.float())
 
 
+def count_macs(model, grid=GRID):
+    """Multiply-accumulates of one forward pass of a Forecaster at batch 1 (convolutions and linears)."""
+    macs = []
+
+    def conv_hook(mod, inp, out):
+        k = mod.kernel_size[0] * mod.kernel_size[1]
+        macs.append(out.numel() * (mod.in_channels // mod.groups) * k)
+
+    def linear_hook(mod, inp, out):
+        macs.append(out.numel() * mod.in_features)
+
+    hooks = [m.register_forward_hook(conv_hook) for m in model.modules() if isinstance(m, nn.Conv2d)]
+    hooks += [m.register_forward_hook(linear_hook) for m in model.modules() if isinstance(m, nn.Linear)]
+    with torch.no_grad():
+        model(one_hot_grid(torch.zeros(1, grid, grid, dtype=torch.int8)), torch.zeros(1, encoding.ENCODING_SIZE))
+    for h in hooks:
+        h.remove()
+    return int(sum(macs))
+
+
 def count_parameters(m):
     return sum(p.numel() for p in m.parameters())
 
