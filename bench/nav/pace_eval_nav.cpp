@@ -1,0 +1,103 @@
+// pace-eval-nav: closed-loop navigation evaluation, the paper's Table I (see bench/README.md).
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "pace/nav/evaluation.h"
+#ifdef PACE_NAV_WITH_FORECASTER
+#include "pace/nav/forecast_sources.h"
+#endif
+
+namespace {
+
+pace::StatusOr<Eigen::Vector2d> ParsePoint(const std::string& text, const std::string& flag) {
+  double x = 0, y = 0;
+  char extra = 0;
+  if (std::sscanf(text.c_str(), "%lf,%lf%c", &x, &y, &extra) != 2) {
+    return pace::InvalidArgumentError(flag + " '" + text + "': expected x,y in metres");
+  }
+  return Eigen::Vector2d(x, y);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  pace::nav::EvalConfig config;
+  std::string start, goal, model_dir, server;
+  int forecast_batch = 8;
+  bool no_progress = false;
+  CLI::App app{"pace-eval-nav: success rates of Level-1-only and forecast-assisted navigation (paper Table I)"};
+  app.add_option("--out", config.out_dir, "output directory (episodes.csv, results.md, success.png, gallery/)")
+      ->required();
+  app.add_option("--cases", config.cases, "cases to run, letters of abcde")->capture_default_str();
+  app.add_option("--speeds", config.speeds, "maximum speeds, m/s")->delimiter(',')->capture_default_str();
+  app.add_option("--link-diameters", config.link_diameters, "link diameters")->delimiter(',')->capture_default_str();
+  app.add_option("--episodes", config.episodes, "episodes per link diameter and speed")->capture_default_str();
+  app.add_option("--data", config.data_dir, "pace-datagen dataset (its test split); default: fresh worlds");
+  app.add_option("--world-seed", config.world_seed, "seed of fresh worlds (without --data)")->capture_default_str();
+  app.add_option("--worlds-per-ld", config.worlds_per_link_diameter, "fresh worlds per link diameter")
+      ->capture_default_str();
+  app.add_option("--model", model_dir, "exported model directory, in-process forecasts (cases c-e)");
+  app.add_option("--server", server, "HOST:PORT of a running pace-server, forecasts over gRPC (cases c-e)");
+  app.add_option("--forecast-batch", forecast_batch, "in-process: most queries per forward pass (1: bit-reproducible)")
+      ->capture_default_str();
+  app.add_option("--threads", config.threads, "parallel episodes (0: all cores)")->capture_default_str();
+  app.add_option("--seed", config.seed, "episode seed")->capture_default_str();
+  app.add_option("--level2-period", config.episode.level2_period_steps,
+                 "refresh Level-2 (ground truth or forecast) every N control periods")->capture_default_str();
+  app.add_option("--goal-tolerance", config.episode.goal_tolerance_m, "success radius, m")->capture_default_str();
+  app.add_option("--gallery", config.gallery_max, "failed episodes drawn at most")->capture_default_str();
+  app.add_option("--world", config.world_file, "external world: pace.world JSON or ROS map_server YAML");
+  app.add_option("--start", start, "start x,y for --world (metres, world frame)");
+  app.add_option("--goal", goal, "goal x,y for --world");
+  app.add_flag("--no-progress", no_progress, "no progress bar");
+  CLI11_PARSE(app, argc, argv);
+  config.progress = !no_progress;
+  if (!start.empty()) {
+    auto p = ParsePoint(start, "--start");
+    if (!p.ok()) { std::fprintf(stderr, "pace-eval-nav: %s\n", p.status().ToString().c_str()); return 2; }
+    config.start = *p;
+  }
+  if (!goal.empty()) {
+    auto p = ParsePoint(goal, "--goal");
+    if (!p.ok()) { std::fprintf(stderr, "pace-eval-nav: %s\n", p.status().ToString().c_str()); return 2; }
+    config.goal = *p;
+  }
+
+  std::unique_ptr<pace::nav::ForecastSource> forecaster;
+#ifdef PACE_NAV_WITH_FORECASTER
+  if (!model_dir.empty() && !server.empty()) {
+    std::fprintf(stderr, "pace-eval-nav: give --model or --server, not both\n");
+    return 2;
+  }
+  if (!model_dir.empty()) {
+    pace::nav::InProcessOptions o;
+    o.model_dir = model_dir;
+    o.max_batch_size = forecast_batch;
+    auto f = pace::nav::InProcessForecaster::Create(o);
+    if (!f.ok()) { std::fprintf(stderr, "pace-eval-nav: %s\n", f.status().ToString().c_str()); return 1; }
+    forecaster = *std::move(f);
+  } else if (!server.empty()) {
+    auto f = pace::nav::RemoteForecaster::Create(server);
+    if (!f.ok()) { std::fprintf(stderr, "pace-eval-nav: %s\n", f.status().ToString().c_str()); return 1; }
+    forecaster = *std::move(f);
+  }
+#else
+  if (!model_dir.empty() || !server.empty()) {
+    std::fprintf(stderr, "pace-eval-nav: built without the forecaster (PACE_BUILD_MODELS / PACE_BUILD_SERVICE off)\n");
+    return 2;
+  }
+#endif
+  if (forecaster) config.forecaster_name = forecaster->Describe();
+  pace::Status s = pace::nav::RunEvaluation(config, forecaster.get());
+  if (!s.ok()) {
+    std::fprintf(stderr, "pace-eval-nav: %s\n", s.ToString().c_str());
+    return 1;
+  }
+  std::printf("pace-eval-nav: wrote %s/results.md, episodes.csv, success.png, gallery/\n", config.out_dir.c_str());
+  return 0;
+}

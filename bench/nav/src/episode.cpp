@@ -1,0 +1,191 @@
+#include "pace/nav/episode.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "pace/core/config.h"
+#include "pace/planner/log_mppi.h"
+
+namespace pace::nav {
+
+char CaseLetter(NavCase c) { return static_cast<char>('a' + static_cast<int>(c)); }
+
+StatusOr<NavCase> CaseFromLetter(char letter) {
+  const char l = (letter >= 'A' && letter <= 'Z') ? static_cast<char>(letter - 'A' + 'a') : letter;
+  if (l < 'a' || l > 'e') {
+    return InvalidArgumentError(std::string("case '") + letter + "': expected one of a, b, c, d, e");
+  }
+  return static_cast<NavCase>(l - 'a');
+}
+
+bool UsesLevel2(NavCase c) { return c != NavCase::kA; }
+bool UsesPredictedMap(NavCase c) { return c == NavCase::kC || c == NavCase::kE; }
+bool UsesPredictedSubgoal(NavCase c) { return c == NavCase::kD || c == NavCase::kE; }
+
+Status EpisodeConfig::Validate() const {
+  PACE_RETURN_IF_ERROR(CheckPositive("episode.max_speed_mps", max_speed_mps));
+  PACE_RETURN_IF_ERROR(CheckPositive("episode.max_yaw_rate_rps", max_yaw_rate_rps));
+  PACE_RETURN_IF_ERROR(CheckPositive("episode.goal_tolerance_m", goal_tolerance_m));
+  PACE_RETURN_IF_ERROR(CheckPositive("episode.robot_radius_m", robot_radius_m));
+  PACE_RETURN_IF_ERROR(CheckPositive("episode.time_limit_factor", time_limit_factor));
+  PACE_RETURN_IF_ERROR(CheckInRange("episode.time_limit_margin_s", time_limit_margin_s, 0.0, 1e4));
+  PACE_RETURN_IF_ERROR(CheckPositive("episode.control_period_s", control_period_s));
+  PACE_RETURN_IF_ERROR(CheckCount("episode.substeps", substeps, 1, 1000));
+  PACE_RETURN_IF_ERROR(CheckCount("episode.level2_period_steps", level2_period_steps, 1, 1000));
+  PACE_RETURN_IF_ERROR(CheckCount("episode.num_rollouts", num_rollouts, 2, 1 << 16));
+  PACE_RETURN_IF_ERROR(lidar.Validate().WithPrefix("episode.lidar"));
+  PACE_RETURN_IF_ERROR(level2.Validate().WithPrefix("episode.level2"));
+  PACE_RETURN_IF_ERROR(oracle.Validate().WithPrefix("episode.oracle"));
+  PACE_RETURN_IF_ERROR(costmap.Validate("episode.costmap"));
+  return Status::Ok();
+}
+
+OccupancyGrid CarryGrid(const OccupancyGrid& grid, const Pose2D& from, const Pose2D& to) {
+  OccupancyGrid out = OccupancyGrid::Filled(grid.width(), grid.height(), grid.resolution_m(), kUnknown);
+  // Cell centre of `to`'s grid -> world -> `from`'s frame: one rigid transform per cell.
+  const Pose2D rel = from.Inverse().Compose(to);
+  const double c = std::cos(rel.theta), s = std::sin(rel.theta);
+  for (int r = 0; r < static_cast<int>(grid.height()); ++r) {
+    for (int col = 0; col < static_cast<int>(grid.width()); ++col) {
+      const Eigen::Vector2d p = grid.CellCenter(r, col);
+      const double x = rel.x + c * p.x() - s * p.y();
+      const double y = rel.y + s * p.x() + c * p.y();
+      const std::optional<CellIndex> src = grid.CellOf(x, y);
+      if (src) out.Set(r, col, grid.At(*src));
+    }
+  }
+  return out;
+}
+
+StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig& config, ForecastSource* forecaster) {
+  PACE_RETURN_IF_ERROR(config.Validate());
+  if (spec.world == nullptr || spec.path == nullptr || spec.turns == nullptr || spec.path->empty()) {
+    return InvalidArgumentError("episode: world, path and turns are required");
+  }
+  const NavCase nav_case = spec.nav_case;
+  if (UsesForecast(nav_case) && forecaster == nullptr) {
+    return FailedPreconditionError(std::string("episode: case ") + CaseLetter(nav_case) +
+                                   " needs a forecaster (--model or --server)");
+  }
+  const sim::World& world = *spec.world;
+  const sim::Path& path = *spec.path;
+
+  planner::PlannerConfig pc;  // paper settings: std [0.5, 0.1], 10 s at 0.1 s, lambda 0.5, weights 200 / 50
+  pc.num_rollouts = config.num_rollouts;
+  pc.dt_s = config.control_period_s;
+  pc.seed = spec.seed;
+  pc.num_threads = 1;  // episodes run in parallel instead
+  pc.limits.v_max_mps = config.max_speed_mps;
+  pc.limits.omega_max_rps = config.max_yaw_rate_rps;
+  StatusOr<std::unique_ptr<planner::LogMppiPlanner>> made = planner::LogMppiPlanner::Create(pc);
+  if (!made.ok()) return made.status().WithPrefix("episode planner");
+  planner::LogMppiPlanner& mppi = **made;
+  planner::CostmapConfig costmap_config = config.costmap;
+  costmap_config.robot_radius_m = config.robot_radius_m;
+
+  EpisodeResult res;
+  res.path_length_m = path.length();
+  res.time_limit_s = config.TimeLimit(path.length());
+  const Eigen::Vector2d goal = path.points().back();
+  Pose2D pose{path.points().front().x(), path.points().front().y(), path.HeadingAt(0.0)};
+  Twist2D velocity{0.0, 0.0};
+  const double dt = config.control_period_s;
+  const double h = dt / config.substeps;
+  const bool uses_l2 = UsesLevel2(nav_case);
+
+  std::optional<double> s_hint = 0.0;
+  OccupancyGrid l2_map;          // Level-2 the planner uses, in the robot frame of l2_pose
+  Pose2D l2_pose;
+  std::optional<Eigen::Vector2d> g2_world;
+  planner::PlanResult plan;
+  double t = 0.0;
+
+  for (int step = 0;; ++step) {
+    if (config.record_trajectory) res.trajectory.push_back(pose);
+    if ((pose.position() - goal).norm() <= config.goal_tolerance_m) {
+      res.success = true;
+      break;
+    }
+    if (t >= res.time_limit_s - 1e-9) {
+      res.timed_out = true;
+      break;
+    }
+    OccupancyGrid l1 = sim::SimulateLevel1(world, pose, config.lidar);
+    const bool refresh = uses_l2 && step % config.level2_period_steps == 0;
+    StatusOr<sim::OracleResult> oracle = InternalError("unset");
+    if (refresh) {
+      OccupancyGrid gt_l2 = sim::ComputeLevel2(world, pose, l1, config.lidar, config.level2);
+      oracle = sim::RunOracle(path, *spec.turns, pose, l1, gt_l2, config.oracle, s_hint);
+      if (!oracle.ok()) return oracle.status().WithPrefix("episode oracle");
+      std::optional<Forecast> forecast;
+      if (UsesForecast(nav_case)) {
+        ForecastQuery query{l1, oracle->instructions, oracle->g1};
+        const auto t0 = std::chrono::steady_clock::now();
+        StatusOr<Forecast> f = forecaster->Predict(query);
+        res.forecast_ms +=
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        if (!f.ok()) return f.status().WithPrefix("episode forecast");
+        ++res.forecasts;
+        forecast = *std::move(f);
+      }
+      l2_map = UsesPredictedMap(nav_case) ? forecast->level2 : std::move(gt_l2);
+      l2_pose = pose;
+      g2_world = UsesPredictedSubgoal(nav_case) ? pose.ToWorld(forecast->subgoal) : oracle->g2_world;
+    } else {
+      // G1 needs Level-1 only: the oracle's walk with Level-1 standing in for Level-2.
+      oracle = sim::RunOracle(path, *spec.turns, pose, l1, l1, config.oracle, s_hint);
+      if (!oracle.ok()) return oracle.status().WithPrefix("episode oracle");
+    }
+    s_hint = oracle->progress_s;
+    res.progress_m = oracle->progress_s;
+
+    OccupancyGrid l2_here;
+    if (uses_l2) l2_here = step % config.level2_period_steps == 0 ? l2_map : CarryGrid(l2_map, l2_pose, pose);
+    StatusOr<planner::Costmap> costmap =
+        planner::Costmap::FromGrids(l1, uses_l2 ? &l2_here : nullptr, costmap_config);
+    if (!costmap.ok()) return costmap.status().WithPrefix("episode costmap");
+    planner::Subgoals goals;
+    goals.g1 = oracle->g1;
+    // Once the goal itself is G1 it is observed: every case drives to it directly.
+    const bool goal_observed = oracle->g1_s >= path.length() - 1e-6;
+    if (uses_l2 && g2_world && !goal_observed) goals.g2 = pose.ToLocal(*g2_world);
+
+    res.last_pose = pose;
+    res.last_g1_world = oracle->g1_world;
+    res.last_g2_world = goals.g2 ? g2_world : std::nullopt;
+    res.last_level1 = std::move(l1);
+    res.last_level2 = std::move(l2_here);
+
+    PACE_RETURN_IF_ERROR(mppi.Plan({Pose2D{0.0, 0.0, 0.0}, velocity}, *costmap, goals, &plan).WithPrefix("episode plan"));
+    velocity = plan.command;
+    ++res.steps;
+
+    bool ended = false;
+    for (int i = 0; i < config.substeps; ++i) {
+      pose.x += velocity.v * std::cos(pose.theta) * h;
+      pose.y += velocity.v * std::sin(pose.theta) * h;
+      pose.theta = WrapAngle(pose.theta + velocity.omega * h);
+      t += h;
+      if (world.DiscCollides(pose.position(), config.robot_radius_m)) {
+        res.collided = true;
+        ended = true;
+        break;
+      }
+      if ((pose.position() - goal).norm() <= config.goal_tolerance_m) {
+        res.success = true;
+        ended = true;
+        break;
+      }
+    }
+    if (ended) {
+      if (config.record_trajectory) res.trajectory.push_back(pose);
+      break;
+    }
+  }
+  res.time_s = t;
+  res.final_distance_m = (pose.position() - goal).norm();
+  if (res.success) res.progress_m = path.length();
+  return res;
+}
+
+}  // namespace pace::nav
