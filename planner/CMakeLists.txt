@@ -3,6 +3,7 @@
 add_library(pace_planner
   src/cost_terms.cpp
   src/costmap.cpp
+  src/goal_field.cpp
   src/kinematic_sim.cpp
   src/log_mppi.cpp
   src/noise.cpp

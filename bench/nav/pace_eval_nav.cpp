@@ -55,7 +55,13 @@ int main(int argc, char** argv) {
   app.add_option("--start", start, "start x,y for --world (metres, world frame)");
   app.add_option("--goal", goal, "goal x,y for --world");
   app.add_flag("--no-progress", no_progress, "no progress bar");
+  std::string goal_metric = "geodesic";
+  app.add_option("--goal-metric", goal_metric, "planner goal distance: geodesic or euclidean")
+      ->check(CLI::IsMember({"geodesic", "euclidean"}))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  config.episode.goal_metric =
+      goal_metric == "euclidean" ? pace::planner::GoalMetric::kEuclidean : pace::planner::GoalMetric::kGeodesic;
   config.progress = !no_progress;
   if (!start.empty()) {
     auto p = ParsePoint(start, "--start");

@@ -7,6 +7,7 @@
 #include <cmath>
 
 #include "pace/planner/costmap.h"
+#include "pace/planner/goal_field.h"
 #include "pace/planner/log_mppi.h"
 #include "pace/planner/noise.h"
 #include "pace/planner/unicycle.h"
@@ -59,6 +60,28 @@ BENCHMARK(BM_LogMppiIteration)
     ->ArgsProduct({{256, 1024, 2048}, {100}, {1, 2}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// Geodesic goal field on the bench map: range(0) = downsample, range(1) = 1 for G1 only, 2 for G1 + G2.
+void BM_GoalField(benchmark::State& state) {
+  GoalFieldConfig cfg;
+  cfg.downsample = static_cast<int>(state.range(0));
+  GoalField field(cfg);
+  const Costmap& map = BenchCostmap();
+  GoalGeometry goals;
+  goals.g1x = 6.0f;
+  goals.g1y = 0.0f;
+  if (state.range(1) == 2) {
+    goals.has_g2 = true;
+    goals.g2x = 8.0f;
+    goals.g2y = 6.0f;
+    goals.beta = 0.3f;
+  }
+  for (auto _ : state) {
+    field.Compute(map, goals);
+    benchmark::DoNotOptimize(field.CellValue(0, 0, 0));
+  }
+}
+BENCHMARK(BM_GoalField)->ArgsProduct({{1, 2}, {1, 2}})->Unit(benchmark::kMillisecond);
 
 void BM_NoiseSample(benchmark::State& state) {
   const int k = static_cast<int>(state.range(0)), n = static_cast<int>(state.range(1));

@@ -38,6 +38,11 @@ Status PlannerConfig::Validate() const {
   PACE_RETURN_IF_ERROR(noise.Validate("planner.noise"));
   PACE_RETURN_IF_ERROR(limits.Validate("planner.limits"));
   PACE_RETURN_IF_ERROR(cost.Validate("planner.cost"));
+  if (goal_metric != GoalMetric::kGeodesic && goal_metric != GoalMetric::kEuclidean) {
+    return InvalidArgumentError("planner.goal_metric = " + std::to_string(static_cast<int>(goal_metric)) +
+                                " must be kGeodesic or kEuclidean");
+  }
+  PACE_RETURN_IF_ERROR(goal_field.Validate("planner.goal_field"));
   return Status::Ok();
 }
 
@@ -65,7 +70,7 @@ double ComputeWeights(const Eigen::ArrayXf& costs, double lambda, Eigen::ArrayXf
 }
 
 LogMppiPlanner::LogMppiPlanner(const PlannerConfig& config)
-    : config_(config), noise_(config.noise, config.seed) {
+    : config_(config), noise_(config.noise, config.seed), goal_field_(config.goal_field) {
   const int k = config.num_rollouts, n = config.horizon_steps;
   v_.setZero(k, n);
   w_.setZero(k, n);
@@ -126,8 +131,13 @@ void LogMppiPlanner::RolloutRows(int k0, int k1) {
   RolloutBatch(state_.pose, dt, v_, w_, k0, k1, x_, y_, theta_);
   costs_.segment(k0, n).setZero();
   AddObstacleCost(*costmap_, config_.cost, dt, x_, y_, k0, k1, costs_, first_collision_);
-  AddGoalCost(goals_, config_.cost, dt, x_, y_, first_collision_, k0, k1, costs_, reached_);
-  AddTerminalCost(goals_, config_.cost, x_, y_, first_collision_, reached_, k0, k1, costs_);
+  if (config_.goal_metric == GoalMetric::kGeodesic) {
+    AddGoalCost(goal_field_, config_.cost, dt, x_, y_, first_collision_, k0, k1, costs_, reached_);
+    AddTerminalCost(goal_field_, config_.cost, x_, y_, first_collision_, reached_, k0, k1, costs_);
+  } else {
+    AddGoalCost(goals_, config_.cost, dt, x_, y_, first_collision_, k0, k1, costs_, reached_);
+    AddTerminalCost(goals_, config_.cost, x_, y_, first_collision_, reached_, k0, k1, costs_);
+  }
   AddControlCost(config_.cost, state_.velocity, v_, w_, k0, k1, costs_);
 }
 
@@ -201,6 +211,8 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
     cold_ = false;
   }
   goals_ = MakeGoalGeometry(goals, config_.cost);
+  // The goals and the map change every call; one field serves all iterations of this call.
+  if (config_.goal_metric == GoalMetric::kGeodesic) goal_field_.Compute(costmap, goals_);
   for (int i = 0; i < config_.iterations_per_plan; ++i) Iterate();
 
   const int n = config_.horizon_steps;

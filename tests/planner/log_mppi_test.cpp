@@ -107,8 +107,11 @@ TEST(LogMppiTest, RolloutZeroIsTheNoiseFreeNominalSequence) {
   // First call: U = 0, so rollout 0 stands still at (0, 0) for all 100 steps, whatever the noise.
   // Free map, no unknown cells: obstacle 0, control 0 (previous command 0). Goal G1 = (3, 0):
   // 200 * 0.1 * 100 steps * 3 m + terminal 200 * 3 m = 6000 + 600 = 6600.
+  // The hand sum uses the straight-line distance: pin the Euclidean goal metric (the geodesic field's
+  // values are checked by hand in goal_field_test).
   PlannerConfig cfg;
   cfg.num_rollouts = 128;
+  cfg.goal_metric = GoalMetric::kEuclidean;
   auto p = LogMppiPlanner::Create(cfg);
   ASSERT_TRUE(p.ok());
   PlanResult r;
@@ -130,6 +133,7 @@ TEST(LogMppiTest, ColdStartHoldsTheCurrentCommand) {
   // from t = 79: 21 steps) -> 21 * 50 * 0.1 * 0.2 = 21. Total 47871.
   PlannerConfig cfg;
   cfg.num_rollouts = 64;
+  cfg.goal_metric = GoalMetric::kEuclidean;  // the hand sum is for the straight-line distance
   auto p = LogMppiPlanner::Create(cfg);
   PlanResult r;
   ASSERT_TRUE((*p)->Plan({{}, {1.5, 0.0}}, FreeMap(), {{30.0, 0.0}, std::nullopt}, &r).ok());

@@ -72,6 +72,7 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
 
   planner::PlannerConfig pc;  // paper settings: std [0.5, 0.1], 10 s at 0.1 s, lambda 0.5, weights 200 / 50
   pc.num_rollouts = config.num_rollouts;
+  pc.goal_metric = config.goal_metric;
   pc.dt_s = config.control_period_s;
   pc.seed = spec.seed;
   pc.num_threads = 1;  // episodes run in parallel instead

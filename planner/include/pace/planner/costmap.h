@@ -63,6 +63,8 @@ class Costmap {
     return costs_[static_cast<size_t>(static_cast<int>(fr)) * width_ + static_cast<int>(fc)];
   }
   float CellCost(int row, int col) const { return costs_[static_cast<size_t>(row) * width_ + col]; }
+  // All cell costs, row-major (row 0 = most negative y), width() x height().
+  const std::vector<float>& costs() const { return costs_; }
 
   uint32_t width() const { return width_; }
   uint32_t height() const { return height_; }

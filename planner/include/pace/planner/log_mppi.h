@@ -42,6 +42,7 @@
 #include "pace/core/status.h"
 #include "pace/planner/cost_terms.h"
 #include "pace/planner/costmap.h"
+#include "pace/planner/goal_field.h"
 #include "pace/planner/noise.h"
 #include "pace/planner/savitzky_golay.h"
 #include "pace/planner/unicycle.h"
@@ -65,6 +66,11 @@ struct PlannerConfig {
   NoiseConfig noise;            // std [0.5, 0.1] (paper), log-normal multiplier
   UnicycleLimits limits;        // velocity / acceleration limits
   CostWeights cost;             // goal 200, obstacle 50 (paper) and the rest
+  // Distance in the goal and terminal terms: geodesic over the costmap (goal_field.h) or straight line.
+  // Geodesic is the default: the straight line traps the robot in front of walls when G2 lies round a
+  // corner (planner/README.md, "Goal metric").
+  GoalMetric goal_metric = GoalMetric::kGeodesic;
+  GoalFieldConfig goal_field;   // raster and speed factor of the geodesic field
 
   Status Validate() const;
 };
@@ -128,6 +134,7 @@ class LogMppiPlanner {
   const Costmap* costmap_ = nullptr;
   PlannerState state_;
   GoalGeometry goals_;
+  GoalField goal_field_;  // recomputed once per Plan() when goal_metric == kGeodesic
 
   // Batch buffers, rollouts x steps, allocated once in the constructor.
   Eigen::ArrayXXf v_, w_, x_, y_, theta_;

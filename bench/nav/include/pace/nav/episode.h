@@ -39,6 +39,7 @@
 #include "pace/core/pose.h"
 #include "pace/core/status.h"
 #include "pace/planner/costmap.h"
+#include "pace/planner/goal_field.h"
 #include "pace/sim/level2.h"
 #include "pace/sim/lidar.h"
 #include "pace/sim/oracle.h"
@@ -84,6 +85,7 @@ struct EpisodeConfig {
   int substeps = 10;                   // Euler integration and collision checks per period
   int level2_period_steps = 1;         // Level-2 (GT or forecast) refreshed every this many periods
   int num_rollouts = 1024;             // planner rollouts (planner default)
+  planner::GoalMetric goal_metric = planner::GoalMetric::kGeodesic;  // planner goal distance (planner default)
   bool record_trajectory = true;       // keep the poses (for the gallery)
   sim::LidarConfig lidar;              // 1440 beams, 12 m, 240 x 240 at 0.1 m
   sim::Level2Config level2;            // frontier spacing 0.5 m
