@@ -2,11 +2,15 @@
 # Never links torch.
 add_library(pace_client
   src/config.cpp
+  src/local_controller.cpp
+  src/robot_client.cpp
 )
 add_library(pace::client ALIAS pace_client)
 target_include_directories(pace_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(pace_client PUBLIC pace::core pace::proto)
+target_link_libraries(pace_client PUBLIC pace::core pace::proto pace::planner gRPC::grpc++)
 pace_warnings(pace_client)
+
+add_subdirectory(apps)  # pace-robot, pace-supervisor, pace-fleet-report
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt)
   add_subdirectory(tools)

@@ -7,12 +7,21 @@ add_library(pace_server
   src/config.cpp
   src/metrics.cpp
   src/server.cpp
+  # Fleet: robot streams, supervisor RPCs, instruction life cycle, SQLite store, auth, TLS
+  src/auth.cpp
+  src/fleet_instructions.cpp
+  src/fleet_service.cpp
+  src/instruction_store.cpp
+  src/tls.cpp
 )
 add_library(pace::server ALIAS pace_server)
+find_package(SQLite3 REQUIRED)
+find_package(nlohmann_json REQUIRED)
 target_include_directories(pace_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pace_server
   PUBLIC pace::core pace::proto pace::models pace::language
-  PRIVATE gRPC::grpc++_reflection spdlog::spdlog PkgConfig::PACE_SERVER_HTTPLIB)
+  PRIVATE gRPC::grpc++_reflection spdlog::spdlog PkgConfig::PACE_SERVER_HTTPLIB SQLite::SQLite3
+          nlohmann_json::nlohmann_json)
 pace_warnings(pace_server)
 
 add_executable(pace-server tools/pace_server_main.cpp)

@@ -18,6 +18,11 @@ Status ClientConfig::Validate() const {
   if (reconnect_max_backoff_s < reconnect_initial_backoff_s) {
     return InvalidArgumentError("reconnect_max_backoff_s must be >= reconnect_initial_backoff_s");
   }
+  PACE_RETURN_IF_ERROR(CheckInRange("keepalive_s", keepalive_s, 5.0, 3600.0));
+  if (tls_cert_file.empty() != tls_key_file.empty()) {
+    return InvalidArgumentError("tls_cert_file and tls_key_file must be given together");
+  }
+  if (!tls_cert_file.empty() && tls_ca_file.empty()) return InvalidArgumentError("tls_cert_file needs tls_ca_file");
   return Status::Ok();
 }
 

@@ -18,6 +18,9 @@
 #include "pace/server/batcher.h"
 #include "pace/v1/forecaster.grpc.pb.h"
 #include "pace/v1/language.grpc.pb.h"
+// --- Fleet (server/README.md, "Fleet") ---
+#include "fleet_service.h"
+#include "tls.h"
 
 // Last: httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen headers included after it.
 #include <httplib.h>
@@ -148,6 +151,7 @@ struct PaceServer::Impl {
   Shared shared;
   std::unique_ptr<ForecasterServiceImpl> forecaster;
   std::unique_ptr<LanguageServiceImpl> language;
+  std::unique_ptr<FleetService> fleet;  // Fleet: robot streams and supervisor RPCs
   std::unique_ptr<grpc::Server> grpc_server;
   int port = 0;
   std::unique_ptr<httplib::Server> http;
@@ -232,16 +236,36 @@ StatusOr<std::unique_ptr<PaceServer>> PaceServer::Start(const ServerConfig& conf
   impl->forecaster = std::make_unique<ForecasterServiceImpl>(&impl->shared);
   impl->language = std::make_unique<LanguageServiceImpl>(&impl->shared, std::move(parsers));
 
+  // --- Fleet: robot streams share the batcher; TLS and keepalive apply to every service ---
+  {
+    FleetDeps deps;
+    deps.config = config;
+    Shared* shared = &impl->shared;
+    deps.batcher = [shared] { return shared->batcher_if_ready(); };
+    deps.model_version = [shared] {
+      return shared->ready.load(std::memory_order_acquire) ? shared->runtime->info().model_version : std::string();
+    };
+    deps.metrics = &impl->shared.metrics;
+    StatusOr<std::unique_ptr<FleetService>> fleet = FleetService::Create(deps);
+    if (!fleet.ok()) return fleet.status();
+    impl->fleet = *std::move(fleet);
+  }
+  StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials = MakeServerCredentials(config);
+  if (!credentials.ok()) return credentials.status();
+  // --- end Fleet ---
+
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &impl->port);
+  builder.AddListeningPort(config.listen, *credentials, &impl->port);
+  ApplyKeepalive(&builder);  // Fleet
   // gRPC's own hard limit is above ours, so a request somewhat over max_message_bytes reaches the handler
   // and gets INVALID_ARGUMENT with the numbers; far larger ones are cut off by gRPC (RESOURCE_EXHAUSTED).
   builder.SetMaxReceiveMessageSize(static_cast<int>(std::min<int64_t>(config.max_message_bytes * 4, INT32_MAX)));
   builder.SetMaxSendMessageSize(static_cast<int>(std::min<int64_t>(config.max_message_bytes * 4, INT32_MAX)));
   builder.RegisterService(impl->forecaster.get());
   builder.RegisterService(impl->language.get());
+  builder.RegisterService(impl->fleet->service());  // Fleet
   impl->grpc_server = builder.BuildAndStart();
   if (!impl->grpc_server || impl->port == 0) {
     return UnavailableError("listen = \"" + config.listen + "\": cannot bind (address in use or not local?)");
@@ -293,6 +317,7 @@ void PaceServer::Shutdown() {
   impl_->shared.shutting_down.store(true);
   if (impl_->loader.joinable()) impl_->loader.join();
   impl_->SetHealth(false);
+  impl_->fleet->Shutdown();  // Fleet: end robot and watch streams now rather than after the grace period
   const auto grace = std::chrono::duration_cast<std::chrono::system_clock::duration>(
       std::chrono::duration<double>(impl_->shared.config.shutdown_grace_s));
   // Shutdown with a deadline: waits for in-flight RPCs (their batches finish on the batcher thread), then

@@ -34,6 +34,22 @@ int main(int argc, char** argv) {
   app.add_option("--max-message-bytes", config.max_message_bytes, "largest request accepted")->capture_default_str();
   app.add_option("--shutdown-grace-s", config.shutdown_grace_s, "time for in-flight work on SIGTERM")
       ->capture_default_str();
+  // Fleet (server/README.md, "Fleet").
+  app.add_option("--auth-file", config.auth_file, "JSON robot and supervisor tokens; empty: no auth")
+      ->capture_default_str();
+  app.add_option("--fleet-db", config.fleet_db_path, "SQLite file for instructions and the audit log (:memory: = none)")
+      ->capture_default_str();
+  app.add_option("--max-instruction-ttl-s", config.max_instruction_ttl_s, "largest SendInstruction ttl_s")
+      ->capture_default_str();
+  app.add_option("--max-observation-age-s", config.max_observation_age_s, "older observations are skipped")
+      ->capture_default_str();
+  app.add_option("--latency-alert-ms", config.latency_alert_ms, "Fleet forecast latency that raises an alert")
+      ->capture_default_str();
+  app.add_option("--max-active-notes", config.max_active_notes_per_robot, "pending instructions per robot")
+      ->capture_default_str();
+  app.add_option("--tls-cert", config.tls_cert_file, "PEM server certificate (enables TLS)");
+  app.add_option("--tls-key", config.tls_key_file, "PEM private key of --tls-cert");
+  app.add_option("--tls-client-ca", config.tls_client_ca_file, "PEM CA; clients must present a certificate it signed");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::from_str(log_level));

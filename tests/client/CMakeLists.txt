@@ -1,1 +1,7 @@
 pace_add_test(client_config_test SOURCES config_test.cpp LIBS pace::client)
+
+if(PACE_BUILD_MODELS)
+  # A real pace-server (test model) in the test process; the client library itself never links torch.
+  pace_add_test(robot_client_test SOURCES robot_client_test.cpp LIBS pace::client pace::server
+                PROPERTIES FIXTURES_REQUIRED test_model)
+endif()

@@ -18,3 +18,11 @@ if(PACE_BUILD_MODELS)
                    --proto-dir ${CMAKE_SOURCE_DIR}/proto --work ${CMAKE_CURRENT_BINARY_DIR}/python_client)
   set_tests_properties(python.grpc_client_smoke PROPERTIES FIXTURES_REQUIRED test_model TIMEOUT 180)
 endif()
+
+# Fleet (server/README.md, "Fleet").
+pace_add_test(fleet_instructions_test SOURCES fleet_instructions_test.cpp LIBS pace::server)
+if(PACE_BUILD_MODELS)
+  find_package(SQLite3 REQUIRED)
+  pace_add_test(fleet_service_test SOURCES fleet_service_test.cpp LIBS pace::server pace::proto SQLite::SQLite3
+                PROPERTIES FIXTURES_REQUIRED test_model)
+endif()

@@ -23,6 +23,11 @@ struct ClientConfig {
   double forecast_stale_s = 0.5;           // older forecasts are ignored: plan on Level-1 alone
   double reconnect_initial_backoff_s = 0.1;  // first wait after a failed connection, doubled each time
   double reconnect_max_backoff_s = 2.0;    // cap on the wait between reconnection attempts
+  double keepalive_s = 10.0;               // HTTP/2 ping interval on the stream (the server allows >= 5 s)
+  std::string tls_ca_file;                 // PEM CA of the server certificate; empty = plaintext
+  std::string tls_cert_file;               // PEM client certificate (when the server requires one)
+  std::string tls_key_file;                // PEM key of tls_cert_file
+  std::string tls_server_name;             // expected name in the server certificate; empty = host of `server`
 
   Status Validate() const;
 };

@@ -31,6 +31,17 @@ struct ServerConfig {
   int64_t max_message_bytes = 4 * 1024 * 1024;     // larger requests are refused by gRPC
   double shutdown_grace_s = 5.0;                   // time allowed for in-flight work on SIGTERM
 
+  // --- Fleet service (server/README.md, "Fleet") ---
+  std::string auth_file;                           // JSON robot + supervisor tokens; empty = no auth (loopback use)
+  std::string fleet_db_path = "pace-fleet.db";     // SQLite file for instructions and audit; ":memory:" = not kept
+  double max_instruction_ttl_s = 600.0;            // SendInstruction ttl_s above this is refused
+  double max_observation_age_s = 1.0;              // observations older than this when inference starts are skipped
+  double latency_alert_ms = 250.0;                 // a Fleet forecast slower than this raises a WatchFleet alert
+  int max_active_notes_per_robot = 8;              // more pending SendInstruction notes for one robot are rejected
+  std::string tls_cert_file;                       // PEM server certificate; empty = plaintext
+  std::string tls_key_file;                        // PEM private key of tls_cert_file
+  std::string tls_client_ca_file;                  // PEM CA: when set, clients must present a certificate it signed
+
   Status Validate() const;
 };
 

@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# The fleet demo: pace-server with the shipped model, N simulated robots (pace-robot) in held-out worlds
+# (the test split of freshly generated worlds), and the oracle supervisor co-driving all of them with
+# natural-language pace notes. Prints the per-robot outcome table and the fleet's forecast age p99, writes a
+# PNG of all trajectories. Loopback only; bounded in time.
+#
+#   scripts/fleet_demo.sh [--build DIR] [--robots N] [--rate HZ] [--max-time S] [--out DIR]
+#   (model: $PACE_MODEL_DIR, else models/weights/compact)
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+BUILD="${PACE_BUILD_DIR:-$ROOT/build/release}"
+ROBOTS=8
+RATE=5
+MAX_TIME=60
+OUT="$ROOT/build/demo"
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --build) BUILD="$2"; shift 2 ;;
+    --robots) ROBOTS="$2"; shift 2 ;;
+    --rate) RATE="$2"; shift 2 ;;
+    --max-time) MAX_TIME="$2"; shift 2 ;;
+    --out) OUT="$2"; shift 2 ;;
+    *) echo "fleet_demo.sh: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+MODEL="${PACE_MODEL_DIR:-$ROOT/models/weights/compact}"
+BIN="$BUILD/bin"
+for exe in pace-server pace-robot pace-supervisor pace-fleet-report pace-datagen; do
+  [[ -x "$BIN/$exe" ]] || { echo "fleet_demo.sh: $BIN/$exe not built" >&2; exit 2; }
+done
+[[ -f "$MODEL/model.json" ]] || { echo "fleet_demo.sh: no model at $MODEL (set PACE_MODEL_DIR)" >&2; exit 2; }
+
+WORK="$(mktemp -d)"
+PIDS=()
+cleanup() {
+  for p in "${PIDS[@]}"; do kill "$p" 2>/dev/null || true; done
+  wait 2>/dev/null || true
+  rm -rf "$WORK"
+}
+trap cleanup EXIT
+mkdir -p "$OUT"
+rm -f "$OUT"/*.result.json "$OUT"/*.png "$OUT"/*.csv
+
+# Held-out worlds: the test split (80 % of 10 worlds here, so there are enough for the fleet).
+WORLDS_N=$(( ROBOTS * 5 / 4 + 2 ))
+"$BIN/pace-datagen" --worlds "$WORLDS_N" --seed 2024 --out "$WORK/data" --samples-per-world 1 \
+  --train-fraction 0.1 --val-fraction 0.1 --threads 2 --quiet 2>"$WORK/datagen.log"
+mapfile -t TEST_WORLDS < <(grep -l '"split": *"test"' "$WORK"/data/worlds/*.json | sort)
+[[ ${#TEST_WORLDS[@]} -gt 0 ]] || { echo "fleet_demo.sh: no test-split worlds" >&2; exit 1; }
+
+# Tokens: one per robot and one for the supervisor.
+{
+  echo '{"supervisor_token": "supervisor-demo-token", "robots": {'
+  for i in $(seq 1 "$ROBOTS"); do
+    sep=","; [[ $i -eq $ROBOTS ]] && sep=""
+    echo "  \"robot-$i\": \"robot-$i-token\"$sep"
+  done
+  echo '}}'
+} > "$WORK/auth.json"
+
+PORT=$(/usr/bin/python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
+"$BIN/pace-server" --listen "127.0.0.1:$PORT" --metrics-listen "" --model "$MODEL" --auth-file "$WORK/auth.json" \
+  --fleet-db "$WORK/fleet.db" --max-queue-delay-ms 5 >"$WORK/server.log" 2>&1 &
+PIDS+=($!)
+for _ in $(seq 1 600); do
+  grep -q "ready" "$WORK/server.log" && break
+  grep -q "failed to load" "$WORK/server.log" && { cat "$WORK/server.log" >&2; exit 1; }
+  sleep 0.2
+done
+grep -q "ready" "$WORK/server.log" || { echo "fleet_demo.sh: server not ready" >&2; cat "$WORK/server.log" >&2; exit 1; }
+echo "pace-server on 127.0.0.1:$PORT, model $MODEL; $ROBOTS robots at $RATE Hz"
+
+ORACLE_ARGS=()
+ROBOT_PIDS=()
+for i in $(seq 1 "$ROBOTS"); do
+  world="${TEST_WORLDS[$(( (i - 1) % ${#TEST_WORLDS[@]} ))]}"
+  ORACLE_ARGS+=(--robot "robot-$i=$world")
+  "$BIN/pace-robot" --server "127.0.0.1:$PORT" --robot-id "robot-$i" --token "robot-$i-token" --world "$world" \
+    --out "$OUT" --rate "$RATE" --max-time "$MAX_TIME" >"$WORK/robot-$i.log" 2>&1 &
+  ROBOT_PIDS+=($!)
+  PIDS+=($!)
+done
+"$BIN/pace-supervisor" --server "127.0.0.1:$PORT" --token supervisor-demo-token oracle "${ORACLE_ARGS[@]}" \
+  --duration $(( MAX_TIME + 20 )) >"$WORK/oracle.log" 2>&1 &
+PIDS+=($!)
+for p in "${ROBOT_PIDS[@]}"; do wait "$p" || true; done
+cat "$WORK"/robot-*.log
+echo "--- oracle pace notes ---"
+head -n 40 "$WORK/oracle.log"
+"$BIN/pace-fleet-report" --dir "$OUT" --png "$OUT/fleet.png"

@@ -1,0 +1,80 @@
+#include "auth.h"
+
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace pace::server {
+
+StatusOr<AuthTable> AuthTable::Load(const std::string& path) {
+  if (path.empty()) return AuthTable();
+  std::ifstream in(path);
+  if (!in) return InvalidArgumentError("auth_file \"" + path + "\": cannot be read");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return FromJson(ss.str(), path);
+}
+
+StatusOr<AuthTable> AuthTable::FromJson(const std::string& text, const std::string& source) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded() || !j.is_object()) return InvalidArgumentError(source + ": not a JSON object");
+  AuthTable t;
+  t.enabled_ = true;
+  if (!j.contains("supervisor_token") || !j["supervisor_token"].is_string() ||
+      j["supervisor_token"].get<std::string>().empty()) {
+    return InvalidArgumentError(source + ": supervisor_token: missing or empty");
+  }
+  t.supervisor_token_ = j["supervisor_token"].get<std::string>();
+  if (!j.contains("robots") || !j["robots"].is_object()) {
+    return InvalidArgumentError(source + ": robots: missing (an object robot id -> token)");
+  }
+  for (auto it = j["robots"].begin(); it != j["robots"].end(); ++it) {
+    if (it.key().empty()) return InvalidArgumentError(source + ": robots: empty robot id");
+    if (!it.value().is_string() || it.value().get<std::string>().empty()) {
+      return InvalidArgumentError(source + ": robots." + it.key() + ": token missing or empty");
+    }
+    const std::string token = it.value().get<std::string>();
+    // A shared token would let one robot speak as another.
+    if (token == t.supervisor_token_ || t.robot_by_token_.count(token)) {
+      return InvalidArgumentError(source + ": robots." + it.key() + ": token is used twice");
+    }
+    t.robot_by_token_[token] = it.key();
+  }
+  return t;
+}
+
+StatusOr<Caller> AuthTable::Identify(const std::multimap<grpc::string_ref, grpc::string_ref>& metadata) const {
+  if (!enabled_) return Caller{};
+  auto it = metadata.find("authorization");
+  if (it == metadata.end()) {
+    return Status(StatusCode::kUnauthenticated, "missing \"authorization: Bearer <token>\" metadata");
+  }
+  const std::string value(it->second.data(), it->second.size());
+  static const std::string kPrefix = "Bearer ";
+  if (value.compare(0, kPrefix.size(), kPrefix) != 0) {
+    return Status(StatusCode::kUnauthenticated, "authorization metadata must be \"Bearer <token>\"");
+  }
+  const std::string token = value.substr(kPrefix.size());
+  if (token == supervisor_token_) return Caller{Role::kSupervisor, ""};
+  auto r = robot_by_token_.find(token);
+  if (r == robot_by_token_.end()) return Status(StatusCode::kUnauthenticated, "unknown token");
+  return Caller{Role::kRobot, r->second};
+}
+
+std::vector<std::string> AuthTable::robot_ids() const {
+  std::vector<std::string> ids;
+  for (const auto& [token, id] : robot_by_token_) ids.push_back(id);
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
+Status RequireSupervisor(const Caller& caller) {
+  if (caller.role == Role::kRobot) {
+    return Status(StatusCode::kPermissionDenied, "robot \"" + caller.robot_id + "\" may not call supervisor RPCs");
+  }
+  return Status::Ok();
+}
+
+}  // namespace pace::server

@@ -1,0 +1,207 @@
+#include "instruction_store.h"
+
+#include <sqlite3.h>
+
+#include "pace/proto/convert.h"
+#include "pace/v1/fleet.pb.h"
+
+namespace pace::server {
+namespace {
+
+Status SqlError(sqlite3* db, const std::string& what) {
+  return Status(StatusCode::kInternal, "fleet database: " + what + ": " + sqlite3_errmsg(db));
+}
+
+// A prepared statement that finalises itself.
+class Stmt {
+ public:
+  Stmt(sqlite3* db, const char* sql) { rc_ = sqlite3_prepare_v2(db, sql, -1, &s_, nullptr); }
+  ~Stmt() { sqlite3_finalize(s_); }
+  bool ok() const { return rc_ == SQLITE_OK; }
+  sqlite3_stmt* get() { return s_; }
+  void Text(int i, const std::string& v) { sqlite3_bind_text(s_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT); }
+  void Blob(int i, const std::string& v) { sqlite3_bind_blob(s_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT); }
+  void Int(int i, int64_t v) { sqlite3_bind_int64(s_, i, v); }
+  void Real(int i, double v) { sqlite3_bind_double(s_, i, v); }
+  std::string ColText(int i) {
+    const unsigned char* t = sqlite3_column_text(s_, i);
+    return t ? std::string(reinterpret_cast<const char*>(t), static_cast<size_t>(sqlite3_column_bytes(s_, i))) : "";
+  }
+  std::string ColBlob(int i) {
+    const void* b = sqlite3_column_blob(s_, i);
+    return b ? std::string(static_cast<const char*>(b), static_cast<size_t>(sqlite3_column_bytes(s_, i))) : "";
+  }
+
+ private:
+  sqlite3_stmt* s_ = nullptr;
+  int rc_ = SQLITE_ERROR;
+};
+
+std::string EncodeInstructions(const std::vector<Instruction>& ins) {
+  v1::InstructionList list;
+  for (const Instruction& in : ins) proto::InstructionToProto(in, list.add_instructions());
+  return list.SerializeAsString();
+}
+
+StatusOr<std::vector<Instruction>> DecodeInstructions(const std::string& bytes) {
+  v1::InstructionList list;
+  if (!list.ParseFromString(bytes)) return Status(StatusCode::kDataLoss, "fleet database: corrupt instructions");
+  return proto::InstructionsFromProto(list.instructions(), /*require_complete=*/false);
+}
+
+constexpr const char* kNoteColumns =
+    "instruction_id, robot_id, issued_by, instructions, issued_unix_ns, expires_unix_ns, travelled_m, state";
+
+StatusOr<TrackedNote> ReadNote(Stmt& q) {
+  TrackedNote n;
+  n.instruction_id = q.ColText(0);
+  n.robot_id = q.ColText(1);
+  n.issued_by = q.ColText(2);
+  StatusOr<std::vector<Instruction>> ins = DecodeInstructions(q.ColBlob(3));
+  if (!ins.ok()) return ins.status();
+  n.instructions = *std::move(ins);
+  n.issued_unix_ns = sqlite3_column_int64(q.get(), 4);
+  n.expires_unix_ns = sqlite3_column_int64(q.get(), 5);
+  n.travelled_m = sqlite3_column_double(q.get(), 6);
+  n.state = static_cast<NoteState>(sqlite3_column_int(q.get(), 7));
+  return n;
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<InstructionStore>> InstructionStore::Open(const std::string& path) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+                      nullptr) != SQLITE_OK) {
+    Status s(StatusCode::kUnavailable, "fleet_db_path \"" + path + "\": " + (db ? sqlite3_errmsg(db) : "cannot open"));
+    sqlite3_close(db);
+    return s;
+  }
+  std::unique_ptr<InstructionStore> store(new InstructionStore(db));
+  sqlite3_busy_timeout(db, 5000);
+  // WAL keeps a writer from blocking readers; synchronous=NORMAL is durable across process crashes in WAL
+  // mode (an OS crash may lose the last transactions), enough for a fleet of robots at 5 Hz.
+  PACE_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;"));
+  PACE_RETURN_IF_ERROR(store->Exec(
+      "CREATE TABLE IF NOT EXISTS notes (instruction_id TEXT NOT NULL, robot_id TEXT NOT NULL, issued_by TEXT,"
+      " instructions BLOB NOT NULL, issued_unix_ns INTEGER, expires_unix_ns INTEGER, travelled_m REAL,"
+      " state INTEGER, PRIMARY KEY (instruction_id, robot_id));"
+      "CREATE TABLE IF NOT EXISTS audit (seq INTEGER PRIMARY KEY AUTOINCREMENT, stamp_unix_ns INTEGER,"
+      " actor TEXT, action TEXT, instruction_id TEXT, robot_id TEXT, outcome TEXT, detail TEXT);"
+      "CREATE TABLE IF NOT EXISTS estop (robot_id TEXT PRIMARY KEY, engaged INTEGER, reason TEXT);"));
+  return store;
+}
+
+InstructionStore::~InstructionStore() { sqlite3_close(db_); }
+
+Status InstructionStore::Exec(const std::string& sql) {
+  char* err = nullptr;
+  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
+    Status s(StatusCode::kInternal, std::string("fleet database: ") + (err ? err : "error"));
+    sqlite3_free(err);
+    return s;
+  }
+  return Status::Ok();
+}
+
+Status InstructionStore::SaveNote(const TrackedNote& n) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Stmt q(db_, "INSERT OR REPLACE INTO notes (instruction_id, robot_id, issued_by, instructions, issued_unix_ns,"
+              " expires_unix_ns, travelled_m, state) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+  if (!q.ok()) return SqlError(db_, "prepare");
+  q.Text(1, n.instruction_id);
+  q.Text(2, n.robot_id);
+  q.Text(3, n.issued_by);
+  q.Blob(4, EncodeInstructions(n.instructions));
+  q.Int(5, n.issued_unix_ns);
+  q.Int(6, n.expires_unix_ns);
+  q.Real(7, n.travelled_m);
+  q.Int(8, static_cast<int>(n.state));
+  if (sqlite3_step(q.get()) != SQLITE_DONE) return SqlError(db_, "save note");
+  return Status::Ok();
+}
+
+StatusOr<std::optional<TrackedNote>> InstructionStore::LoadNote(const std::string& id, const std::string& robot) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Stmt q(db_, (std::string("SELECT ") + kNoteColumns + " FROM notes WHERE instruction_id = ? AND robot_id = ?").c_str());
+  if (!q.ok()) return SqlError(db_, "prepare");
+  q.Text(1, id);
+  q.Text(2, robot);
+  if (sqlite3_step(q.get()) != SQLITE_ROW) return std::optional<TrackedNote>();
+  StatusOr<TrackedNote> n = ReadNote(q);
+  if (!n.ok()) return n.status();
+  return std::optional<TrackedNote>(*std::move(n));
+}
+
+StatusOr<std::vector<TrackedNote>> InstructionStore::LoadActiveNotes() {
+  std::lock_guard<std::mutex> lock(mu_);
+  Stmt q(db_, (std::string("SELECT ") + kNoteColumns + " FROM notes WHERE state IN (1, 2, 3) ORDER BY issued_unix_ns")
+                  .c_str());
+  if (!q.ok()) return SqlError(db_, "prepare");
+  std::vector<TrackedNote> out;
+  while (sqlite3_step(q.get()) == SQLITE_ROW) {
+    StatusOr<TrackedNote> n = ReadNote(q);
+    if (!n.ok()) return n.status();
+    out.push_back(*std::move(n));
+  }
+  return out;
+}
+
+Status InstructionStore::Audit(const AuditEntry& e) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Stmt q(db_, "INSERT INTO audit (stamp_unix_ns, actor, action, instruction_id, robot_id, outcome, detail)"
+              " VALUES (?, ?, ?, ?, ?, ?, ?)");
+  if (!q.ok()) return SqlError(db_, "prepare");
+  q.Int(1, e.stamp_unix_ns);
+  q.Text(2, e.actor);
+  q.Text(3, e.action);
+  q.Text(4, e.instruction_id);
+  q.Text(5, e.robot_id);
+  q.Text(6, e.outcome);
+  q.Text(7, e.detail);
+  if (sqlite3_step(q.get()) != SQLITE_DONE) return SqlError(db_, "audit");
+  return Status::Ok();
+}
+
+StatusOr<std::vector<AuditEntry>> InstructionStore::ReadAudit() {
+  std::lock_guard<std::mutex> lock(mu_);
+  Stmt q(db_, "SELECT stamp_unix_ns, actor, action, instruction_id, robot_id, outcome, detail FROM audit ORDER BY seq");
+  if (!q.ok()) return SqlError(db_, "prepare");
+  std::vector<AuditEntry> out;
+  while (sqlite3_step(q.get()) == SQLITE_ROW) {
+    AuditEntry e;
+    e.stamp_unix_ns = sqlite3_column_int64(q.get(), 0);
+    e.actor = q.ColText(1);
+    e.action = q.ColText(2);
+    e.instruction_id = q.ColText(3);
+    e.robot_id = q.ColText(4);
+    e.outcome = q.ColText(5);
+    e.detail = q.ColText(6);
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+Status InstructionStore::SaveEstop(const std::string& robot_id, const EstopRecord& estop) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Stmt q(db_, "INSERT OR REPLACE INTO estop (robot_id, engaged, reason) VALUES (?, ?, ?)");
+  if (!q.ok()) return SqlError(db_, "prepare");
+  q.Text(1, robot_id);
+  q.Int(2, estop.engaged ? 1 : 0);
+  q.Text(3, estop.reason);
+  if (sqlite3_step(q.get()) != SQLITE_DONE) return SqlError(db_, "save estop");
+  return Status::Ok();
+}
+
+StatusOr<std::map<std::string, EstopRecord>> InstructionStore::LoadEstops() {
+  std::lock_guard<std::mutex> lock(mu_);
+  Stmt q(db_, "SELECT robot_id, engaged, reason FROM estop");
+  if (!q.ok()) return SqlError(db_, "prepare");
+  std::map<std::string, EstopRecord> out;
+  while (sqlite3_step(q.get()) == SQLITE_ROW) {
+    out[q.ColText(0)] = EstopRecord{sqlite3_column_int(q.get(), 1) != 0, q.ColText(2)};
+  }
+  return out;
+}
+
+}  // namespace pace::server

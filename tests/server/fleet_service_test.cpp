@@ -1,0 +1,420 @@
+// The Fleet service end to end: a real pace-server on a loopback port the OS picks (the test model), real
+// gRPC robot streams and supervisor calls, an auth file and a SQLite database in a temporary directory.
+// Waits are on received messages (with a generous timeout), never fixed sleeps.
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <condition_variable>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <mutex>
+#include <thread>
+
+#include "pace/proto/convert.h"
+#include "pace/server/server.h"
+#include "pace/v1/fleet.grpc.pb.h"
+
+namespace pace::server {
+namespace {
+
+constexpr auto kWait = std::chrono::seconds(30);
+
+std::string TempDir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() /
+                   (name + "-" + std::to_string(::getpid()) + "-" +
+                    std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+struct Env {
+  std::string dir = TempDir("fleet-test");
+  ServerConfig config;
+  Env() {
+    std::ofstream(dir + "/auth.json") << R"({"supervisor_token": "sup", "robots": {"r1": "t1", "r2": "t2", "r3": "t3"}})";
+    config.listen = "127.0.0.1:0";
+    config.metrics_listen = "";
+    config.model_path = std::string(PACE_BINARY_DIR) + "/test_model/model";
+    config.intra_op_threads = 1;
+    config.max_queue_delay_ms = 2;
+    config.auth_file = dir + "/auth.json";
+    config.fleet_db_path = dir + "/fleet.db";
+    config.shutdown_grace_s = 1.0;
+  }
+  ~Env() { std::filesystem::remove_all(dir); }
+};
+
+std::unique_ptr<PaceServer> StartReady(const ServerConfig& c) {
+  auto s = PaceServer::Start(c);
+  EXPECT_TRUE(s.ok()) << s.status().ToString();
+  if (!s.ok()) return nullptr;
+  Status ready = (*s)->WaitUntilReady(std::chrono::seconds(120));
+  EXPECT_TRUE(ready.ok()) << ready.ToString();
+  return *std::move(s);
+}
+
+std::unique_ptr<v1::Fleet::Stub> Stub(int port) {
+  return v1::Fleet::NewStub(
+      grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials()));
+}
+
+OccupancyGrid Corridor() {
+  OccupancyGrid g = OccupancyGrid::Filled(240, 240, 0.1f, kUnknown);
+  for (int r = 110; r < 130; ++r) {
+    for (int c = 100; c < 170; ++c) g.Set(r, c, kFree);
+  }
+  return g;
+}
+
+v1::RobotMessage Observation(uint64_t seq, double odometry_m, bool bad_grid = false) {
+  v1::RobotMessage m;
+  v1::Observation* o = m.mutable_observation();
+  o->set_sequence(seq);
+  o->set_stamp_unix_ns(1);
+  proto::GridToProto(Corridor(), o->mutable_level1());
+  if (bad_grid) o->mutable_level1()->set_width(17);  // cells no longer match width x height
+  o->mutable_level1_subgoal()->set_x(3.0);
+  o->mutable_pose()->set_x(odometry_m);
+  o->set_odometry_m(odometry_m);
+  return m;
+}
+
+// A robot: one Connect stream and a reader thread recording every message.
+class TestRobot {
+ public:
+  TestRobot(int port, const std::string& id, const std::string& token, bool send_hello = true) : stub_(Stub(port)) {
+    if (!token.empty()) ctx_.AddMetadata("authorization", "Bearer " + token);
+    stream_ = stub_->Connect(&ctx_);
+    if (send_hello) {
+      v1::RobotMessage h;
+      h.mutable_hello()->set_robot_id(id);
+      stream_->Write(h);
+    }
+    reader_ = std::thread([this] {
+      v1::FleetMessage m;
+      while (stream_->Read(&m)) {
+        std::lock_guard<std::mutex> lock(mu_);
+        msgs_.push_back(m);
+        cv_.notify_all();
+      }
+      std::lock_guard<std::mutex> lock(mu_);
+      ended_ = true;
+      cv_.notify_all();
+    });
+  }
+  ~TestRobot() { Close(); }
+
+  bool Write(const v1::RobotMessage& m) { return stream_->Write(m); }
+  grpc::Status Close() {
+    if (closed_) return status_;
+    closed_ = true;
+    ctx_.TryCancel();
+    reader_.join();
+    status_ = stream_->Finish();
+    return status_;
+  }
+  // Waits until the stream ends; returns its status.
+  grpc::Status WaitEnd() {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait_for(lock, kWait, [&] { return ended_; });
+    lock.unlock();
+    closed_ = true;
+    reader_.join();
+    status_ = stream_->Finish();
+    return status_;
+  }
+  // Waits for a message satisfying `pred`; returns it (or nullopt on timeout / end of stream).
+  std::optional<v1::FleetMessage> WaitFor(const std::function<bool(const v1::FleetMessage&)>& pred) {
+    std::unique_lock<std::mutex> lock(mu_);
+    std::optional<v1::FleetMessage> found;
+    cv_.wait_for(lock, kWait, [&] {
+      for (const auto& m : msgs_) {
+        if (pred(m)) {
+          found = m;
+          return true;
+        }
+      }
+      return ended_;
+    });
+    return found;
+  }
+  bool SawInstruction(const std::string& id) {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (const auto& m : msgs_) {
+      if (!m.has_instructions()) continue;
+      for (const auto& a : m.instructions().instructions()) {
+        if (a.instruction_id() == id) return true;
+      }
+    }
+    return false;
+  }
+
+ private:
+  std::unique_ptr<v1::Fleet::Stub> stub_;
+  grpc::ClientContext ctx_;
+  std::unique_ptr<grpc::ClientReaderWriter<v1::RobotMessage, v1::FleetMessage>> stream_;
+  std::thread reader_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::vector<v1::FleetMessage> msgs_;
+  bool ended_ = false;
+  bool closed_ = false;
+  grpc::Status status_;
+};
+
+auto HasInstruction(const std::string& id) {
+  return [id](const v1::FleetMessage& m) {
+    if (!m.has_instructions()) return false;
+    for (const auto& a : m.instructions().instructions()) {
+      if (a.instruction_id() == id) return true;
+    }
+    return false;
+  };
+}
+auto IsWelcome() {
+  return [](const v1::FleetMessage& m) { return m.has_welcome(); };
+}
+
+grpc::Status Send(int port, const std::string& token, std::vector<std::string> robots, const std::string& text,
+                  const std::string& id, v1::SendInstructionResponse* resp, double ttl = 60.0) {
+  auto stub = Stub(port);
+  grpc::ClientContext ctx;
+  ctx.AddMetadata("authorization", "Bearer " + token);
+  v1::SendInstructionRequest req;
+  for (const auto& r : robots) req.add_robot_ids(r);
+  req.set_text(text);
+  req.set_instruction_id(id);
+  req.set_ttl_s(ttl);
+  return stub->SendInstruction(&ctx, req, resp);
+}
+
+TEST(FleetServiceTest, InstructionsReachExactlyTheAddressedRobots) {
+  Env env;
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  TestRobot r1(server->port(), "r1", "t1"), r2(server->port(), "r2", "t2"), r3(server->port(), "r3", "t3");
+  for (TestRobot* r : {&r1, &r2, &r3}) ASSERT_TRUE(r->WaitFor(IsWelcome()));
+  v1::SendInstructionResponse resp;
+  ASSERT_TRUE(Send(server->port(), "sup", {"r1", "r2", "nobody"}, "sharp right in 5 m", "to-12", &resp).ok());
+  ASSERT_EQ(resp.results_size(), 3);
+  EXPECT_EQ(resp.results(0).state(), v1::DELIVERY_STATE_ACCEPTED);
+  EXPECT_EQ(resp.results(1).state(), v1::DELIVERY_STATE_ACCEPTED);
+  EXPECT_EQ(resp.results(2).state(), v1::DELIVERY_STATE_UNKNOWN_ROBOT);
+  ASSERT_EQ(resp.parsed_size(), 1);  // "sharp" = severity 2, 5 m = medium (short is < 5 m)
+  EXPECT_EQ(resp.parsed(0).severity(), 2);
+  EXPECT_EQ(resp.parsed(0).direction(), v1::DIRECTION_RIGHT);
+  auto got1 = r1.WaitFor(HasInstruction("to-12"));
+  ASSERT_TRUE(got1);
+  EXPECT_DOUBLE_EQ(got1->instructions().instructions(0).remaining_distance_m(), 5.0);
+  ASSERT_TRUE(r2.WaitFor(HasInstruction("to-12")));
+  // r3 gets a later instruction of its own; by then it has not seen the first one (one stream, in order).
+  ASSERT_TRUE(Send(server->port(), "sup", {"r3"}, "left in 3 m", "to-3", &resp).ok());
+  ASSERT_TRUE(r3.WaitFor(HasInstruction("to-3")));
+  EXPECT_FALSE(r3.SawInstruction("to-12"));
+  EXPECT_FALSE(r1.SawInstruction("to-3"));
+}
+
+TEST(FleetServiceTest, RobotsCannotActAsAnotherRobotOrAsTheSupervisor) {
+  Env env;
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  {
+    TestRobot imposter(server->port(), "r2", "t1");  // r1's token, r2's name
+    EXPECT_EQ(imposter.WaitEnd().error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  }
+  {
+    TestRobot anonymous(server->port(), "r1", "");
+    EXPECT_EQ(anonymous.WaitEnd().error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  }
+  {
+    TestRobot wrong(server->port(), "r1", "not-a-token");
+    EXPECT_EQ(wrong.WaitEnd().error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  }
+  {
+    TestRobot supervisor_as_robot(server->port(), "r1", "sup");
+    EXPECT_EQ(supervisor_as_robot.WaitEnd().error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  }
+  v1::SendInstructionResponse resp;
+  EXPECT_EQ(Send(server->port(), "t1", {"r2"}, "left in 3 m", "x", &resp).error_code(),
+            grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_EQ(Send(server->port(), "", {"r2"}, "left in 3 m", "x", &resp).error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  auto stub = Stub(server->port());
+  grpc::ClientContext ctx;
+  ctx.AddMetadata("authorization", "Bearer t2");
+  v1::ListRobotsResponse list;
+  EXPECT_EQ(stub->ListRobots(&ctx, {}, &list).error_code(), grpc::StatusCode::PERMISSION_DENIED);
+}
+
+TEST(FleetServiceTest, BadObservationsGetErrorsWhileTheStreamAndOtherRobotsGoOn) {
+  Env env;
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  TestRobot r1(server->port(), "r1", "t1"), r2(server->port(), "r2", "t2");
+  ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+  ASSERT_TRUE(r2.WaitFor(IsWelcome()));
+  ASSERT_TRUE(r1.Write(Observation(1, 0.0, /*bad_grid=*/true)));
+  ASSERT_TRUE(r2.Write(Observation(1, 0.0)));
+  auto err = r1.WaitFor([](const v1::FleetMessage& m) { return m.has_error(); });
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->error().observation_sequence(), 1u);
+  EXPECT_EQ(err->error().code(), 3);  // INVALID_ARGUMENT
+  EXPECT_NE(err->error().message().find("level1"), std::string::npos) << err->error().message();
+  // The same stream goes on: a good observation gets a forecast stamped with its sequence; r2 unaffected.
+  ASSERT_TRUE(r1.Write(Observation(2, 0.1)));
+  auto f1 = r1.WaitFor([](const v1::FleetMessage& m) { return m.has_forecast(); });
+  ASSERT_TRUE(f1);
+  EXPECT_EQ(f1->forecast().observation_sequence(), 2u);
+  EXPECT_EQ(f1->forecast().forecast().level2().width(), 240u);
+  auto f2 = r2.WaitFor([](const v1::FleetMessage& m) { return m.has_forecast(); });
+  ASSERT_TRUE(f2);
+  EXPECT_EQ(f2->forecast().observation_sequence(), 1u);
+  // A sequence that does not increase is refused, naming both numbers.
+  ASSERT_TRUE(r1.Write(Observation(2, 0.2)));
+  auto err2 = r1.WaitFor([](const v1::FleetMessage& m) { return m.has_error() && m.error().observation_sequence() == 2; });
+  ASSERT_TRUE(err2);
+  EXPECT_NE(err2->error().message().find("not above"), std::string::npos);
+}
+
+TEST(FleetServiceTest, InstructionDistanceFollowsOdometryAndRetiresWhenPassed) {
+  Env env;
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  TestRobot r1(server->port(), "r1", "t1");
+  ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+  ASSERT_TRUE(r1.Write(Observation(1, 10.0)));  // odometry 10 m when the note is issued
+  ASSERT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) { return m.has_forecast(); }));
+  v1::SendInstructionResponse resp;
+  ASSERT_TRUE(Send(server->port(), "sup", {"r1"}, "square left in 12 m", "n1", &resp).ok());
+  ASSERT_TRUE(r1.WaitFor(HasInstruction("n1")));
+  // 4 m driven: 12 - 4 = 8 m left, medium.
+  ASSERT_TRUE(r1.Write(Observation(2, 14.0)));
+  auto upd = r1.WaitFor([](const v1::FleetMessage& m) {
+    return m.has_instructions() && m.instructions().instructions_size() == 1 &&
+           m.instructions().instructions(0).remaining_distance_m() == 8.0;
+  });
+  ASSERT_TRUE(upd);
+  EXPECT_EQ(upd->instructions().instructions(0).instruction().distance(), v1::DISTANCE_BIN_MEDIUM);
+  // 13.5 m driven: 1.5 m past the turn (margin 1 m): retired, the list is empty.
+  ASSERT_TRUE(r1.Write(Observation(3, 23.5)));
+  ASSERT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) {
+    return m.has_instructions() && m.instructions().instructions_size() == 0;
+  }));
+}
+
+TEST(FleetServiceTest, DisconnectedRobotGetsPendingInstructionsOnReconnect) {
+  Env env;
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  {
+    TestRobot r1(server->port(), "r1", "t1");
+    ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+  }
+  v1::SendInstructionResponse resp;
+  ASSERT_TRUE(Send(server->port(), "sup", {"r1"}, "hairpin right in 7 m", "pending-1", &resp).ok());
+  ASSERT_EQ(resp.results(0).state(), v1::DELIVERY_STATE_ACCEPTED);
+  TestRobot again(server->port(), "r1", "t1");
+  auto got = again.WaitFor(HasInstruction("pending-1"));
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->instructions().instructions(0).instruction().severity(), 1);  // hairpin = 1
+  // Acknowledge; ListRobots then reports ACKNOWLEDGED.
+  v1::RobotMessage ack;
+  ack.mutable_ack()->set_instruction_id("pending-1");
+  ASSERT_TRUE(again.Write(ack));
+  bool acked = false;
+  for (int i = 0; i < 300 && !acked; ++i) {
+    auto stub = Stub(server->port());
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", "Bearer sup");
+    v1::ListRobotsResponse list;
+    ASSERT_TRUE(stub->ListRobots(&ctx, {}, &list).ok());
+    for (const auto& r : list.robots()) {
+      if (r.robot_id() == "r1" && r.instructions_size() == 1) {
+        acked = r.instructions(0).state() == v1::DELIVERY_STATE_ACKNOWLEDGED;
+      }
+    }
+    if (!acked) std::this_thread::sleep_for(std::chrono::milliseconds(10));  // polling an RPC, not a timing
+  }
+  EXPECT_TRUE(acked);
+}
+
+TEST(FleetServiceTest, ServerRestartKeepsAcceptedInstructionsAndTheAuditLog) {
+  Env env;
+  {
+    auto server = StartReady(env.config);
+    ASSERT_TRUE(server);
+    v1::SendInstructionResponse resp;
+    ASSERT_TRUE(Send(server->port(), "sup", {"r2"}, "easy left in 20 m", "survives", &resp).ok());
+    ASSERT_EQ(resp.results(0).state(), v1::DELIVERY_STATE_ACCEPTED);
+    server->Shutdown();
+  }
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  TestRobot r2(server->port(), "r2", "t2");
+  auto got = r2.WaitFor(HasInstruction("survives"));
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->instructions().instructions(0).instruction().severity(), 5);  // easy = 5
+  // The audit log in the database has the send (written by the first server).
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(env.config.fleet_db_path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* q = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db,
+                               "SELECT COUNT(*) FROM audit WHERE action = 'send' AND instruction_id = 'survives' "
+                               "AND robot_id = 'r2' AND outcome = 'DELIVERY_STATE_ACCEPTED'",
+                               -1, &q, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(q), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(q, 0), 1);
+  sqlite3_finalize(q);
+  sqlite3_close(db);
+}
+
+TEST(FleetServiceTest, ExpiredInstructionsAreReportedNotLost) {
+  Env env;
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  auto stub = Stub(server->port());
+  grpc::ClientContext wctx;
+  wctx.AddMetadata("authorization", "Bearer sup");
+  auto watch = stub->WatchFleet(&wctx, {});
+  v1::SendInstructionResponse resp;
+  ASSERT_TRUE(Send(server->port(), "sup", {"r3"}, "left in 30 m", "short-lived", &resp, /*ttl=*/0.2).ok());
+  v1::FleetEvent e;
+  bool expired = false;
+  while (!expired && watch->Read(&e)) {
+    expired = e.type() == v1::FLEET_EVENT_TYPE_INSTRUCTION_EXPIRED && e.instruction_id() == "short-lived";
+  }
+  EXPECT_TRUE(expired);
+  wctx.TryCancel();
+  watch->Finish();
+}
+
+TEST(FleetServiceTest, EmergencyStopReachesEveryRobotAndIsLatched) {
+  Env env;
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  TestRobot r1(server->port(), "r1", "t1"), r2(server->port(), "r2", "t2");
+  ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+  ASSERT_TRUE(r2.WaitFor(IsWelcome()));
+  auto stub = Stub(server->port());
+  grpc::ClientContext ctx;
+  ctx.AddMetadata("authorization", "Bearer sup");
+  v1::EmergencyStopRequest req;
+  req.set_engage(true);
+  req.set_all_robots(true);
+  req.set_reason("test");
+  v1::EmergencyStopResponse resp;
+  ASSERT_TRUE(stub->EmergencyStop(&ctx, req, &resp).ok());
+  EXPECT_EQ(resp.robot_ids_size(), 3);  // every configured robot, connected or not
+  const auto engaged = [](const v1::FleetMessage& m) { return m.has_emergency_stop() && m.emergency_stop().engaged(); };
+  ASSERT_TRUE(r1.WaitFor(engaged));
+  ASSERT_TRUE(r2.WaitFor(engaged));
+  // r3 was offline: it gets the latched stop as soon as it connects.
+  TestRobot r3(server->port(), "r3", "t3");
+  ASSERT_TRUE(r3.WaitFor(engaged));
+}
+
+}  // namespace
+}  // namespace pace::server
