@@ -32,6 +32,12 @@ def encoding_layout():
                         "values": ["short", "medium", "long"]}]}
 
 
+def _portable_args(args):
+    """Training arguments without the training machine's directories (only their last component)."""
+    return {k: (os.path.basename(os.path.normpath(v)) if k in ("data", "out") and isinstance(v, str) else v)
+            for k, v in args.items()}
+
+
 def load_model(checkpoint):
     ck = torch.load(checkpoint, map_location="cpu")
     cfg = networks.NetConfig.from_json(ck["config"])
@@ -91,7 +97,7 @@ def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
                    "heatmap": "float32 (B, 240, 240), 0..1"},
         "grid": {"width": networks.GRID, "height": networks.GRID, "resolution_m": dataset.RESOLUTION_M},
         "training": {"data_manifest_sha256": data_hash, "state": ck.get("state", {}),
-                     "run": ck.get("args", {})},
+                     "run": _portable_args(ck.get("args", {}))},
         "metrics": metrics or {},
     }
     with open(os.path.join(out, "model.json"), "w") as f:

@@ -16,8 +16,8 @@ if(PACE_BUILD_MODELS)
                 PROPERTIES FIXTURES_REQUIRED test_model)
 endif()
 
-if(TARGET pace-datagen)
-  # A real, tiny training run on data the project's own generator makes (loss must fall; resume; export).
+if(TARGET pace-datagen AND NOT PACE_SANITIZE)
+  # A real, tiny training run (Python; the sanitizer build has nothing of its own to check in it) on data the project's own generator makes (loss must fall; resume; export).
   add_test(NAME python.tiny_training
            COMMAND ${PACE_PYTHON} -m unittest -v tests.models.test_training
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
