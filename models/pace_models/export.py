@@ -13,6 +13,7 @@ dict, so the TorchScript always matches the runtime's libtorch.
 import argparse
 import datetime
 import json
+import math
 import os
 import sys
 
@@ -30,6 +31,17 @@ def encoding_layout():
                         "values": [1, 2, 3, 4, 5, 6]},
                        {"name": "distance", "offset": encoding.DISTANCE_OFFSET, "size": encoding.DISTANCE_SIZE,
                         "values": ["short", "medium", "long"]}]}
+
+
+def _finite(x):
+    """Replaces non-finite floats (not representable in JSON) with None, recursively."""
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    return x
 
 
 def _portable_args(args):
@@ -101,7 +113,8 @@ def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
         "metrics": metrics or {},
     }
     with open(os.path.join(out, "model.json"), "w") as f:
-        json.dump(meta, f, indent=2, sort_keys=True)
+        # Strict JSON (the C++ runtime's parser refuses NaN / Infinity, e.g. an unset best_val).
+        json.dump(_finite(meta), f, indent=2, sort_keys=True, allow_nan=False)
     return meta
 
 

@@ -142,6 +142,22 @@ TEST(RuntimeTest, MissingOrBrokenModelDirectory) {
   EXPECT_EQ(ForecasterRuntime::Load(o).status().message(), "intra_op_threads = 0 must be in 1..256");
 }
 
+TEST(RuntimeTest, TheShippedModelLoadsAndAnswers) {
+  // models/weights/compact is what pace-server loads by default: it must load with this runtime and give a
+  // well-formed answer (its quality is measured by pace-eval-forecast, not here).
+  RuntimeOptions o;
+  o.model_dir = std::string(PACE_SOURCE_DIR) + "/models/weights/compact";
+  o.intra_op_threads = 1;
+  auto rt = ForecasterRuntime::Load(o);
+  ASSERT_TRUE(rt.ok()) << rt.status().ToString();
+  EXPECT_EQ((*rt)->info().name, "compact");
+  auto out = (*rt)->Run(GoldenInputs());
+  ASSERT_TRUE(out.ok()) << out.status().ToString();
+  EXPECT_TRUE((*out)[0].level2.Validate().ok());
+  EXPECT_GE((*out)[0].subgoal_confidence, 0.0f);
+  EXPECT_LE((*out)[0].subgoal_confidence, 1.0f);
+}
+
 TEST(HeatmapPeakTest, ParabolaRefinementOnAHandMadeMap) {
   // 5 x 5 map, peak at row 2, col 2 (value 1); left neighbour 0.5, right 0.25: offset along x =
   // (a - c) / (2 (a - 2b + c)) = (0.5 - 0.25) / (2 (0.5 - 2 + 0.25)) = 0.25 / -2.5 = -0.1 cell.

@@ -6,6 +6,7 @@ that batch; over 40 steps on 24 records the mean loss of the last 10 steps must 
 10 (in practice by 20-40%: the map cross-entropy alone starts near ln 3 = 1.1 per cell).
 """
 import csv
+import json
 import os
 import subprocess
 import sys
@@ -46,6 +47,10 @@ class TinyTrainingTest(unittest.TestCase):
         self.assertEqual(meta["model_version"], "compact/tiny")
         for name in ("weights.pt", "forecaster.ts", "forecaster_bf16.ts", "model.json"):
             self.assertTrue(os.path.exists(os.path.join(work, "export", name)), name)
+        # model.json must be strict JSON (the C++ runtime refuses NaN / Infinity): a run stopped before its
+        # first validation has best_val = inf, which must be written as null.
+        with open(os.path.join(work, "export", "model.json")) as f:
+            json.loads(f.read(), parse_constant=lambda c: self.fail(f"model.json contains {c}"))
 
 
 if __name__ == "__main__":
