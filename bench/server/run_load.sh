@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The standard pace-server load runs, all against loopback, each bounded in time:
 #   1. gRPC overhead: one caller back to back, against the in-process runtime at batch 1 (same run);
-#   2. 16 concurrent callers with dynamic batching (max batch 8) vs the same with max batch 1;
+#   2. 16 concurrent callers with dynamic batching (max batch 4) vs the same with max batch 1;
 #   3. overload: 128 callers against a queue of 8, which must answer RESOURCE_EXHAUSTED fast.
 # Usage: bench/server/run_load.sh [BUILD_DIR] [MODEL_DIR] [SECONDS]
 set -euo pipefail
@@ -15,7 +15,7 @@ log=$(mktemp -d)
 
 start_server() {  # $1 = max batch size, $2 = queue capacity
   "$bin/pace-server" --listen "127.0.0.1:$port" --metrics-listen "" --model "$model" \
-      --max-batch-size "$1" --queue-capacity "$2" --max-queue-delay-ms 5 >"$log/server.log" 2>&1 &
+      --max-batch-size "$1" --queue-capacity "$2" >"$log/server.log" 2>&1 &
   server_pid=$!
   for _ in $(seq 1 600); do
     grep -q "ready" "$log/server.log" && return 0
@@ -27,17 +27,17 @@ stop_server() { kill -TERM "$server_pid"; wait "$server_pid"; }
 trap 'kill $server_pid 2>/dev/null || true' EXIT
 
 echo "== 1. gRPC overhead (1 caller, back to back) =="
-start_server 8 64
+start_server 4 64
 "$bin/pace-load" --target "127.0.0.1:$port" --callers 1 --seconds "$secs" --baseline-model "$model" --label "1 caller"
-echo "== 2a. 16 callers, dynamic batching (max batch 8) =="
-"$bin/pace-load" --target "127.0.0.1:$port" --callers 16 --seconds "$secs" --label "16 callers, batch<=8"
+echo "== 2a. 16 callers, dynamic batching (max batch 4, the default) =="
+"$bin/pace-load" --target "127.0.0.1:$port" --callers 16 --seconds "$secs" --label "16 callers, batch<=4"
 stop_server
 echo "== 2b. 16 callers, max batch 1 =="
 start_server 1 64
 "$bin/pace-load" --target "127.0.0.1:$port" --callers 16 --seconds "$secs" --label "16 callers, batch=1"
 stop_server
 echo "== 3. overload: 128 callers, queue capacity 8 =="
-start_server 8 8
+start_server 4 8
 "$bin/pace-load" --target "127.0.0.1:$port" --callers 128 --seconds "$secs" --label "128 callers, queue 8"
 grep -o "VmHWM.*" /proc/$server_pid/status || true
 stop_server

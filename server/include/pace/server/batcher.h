@@ -31,8 +31,8 @@ namespace pace::server {
 using Clock = std::chrono::steady_clock;
 
 struct BatcherOptions {
-  int max_batch_size = 8;           // most requests per forward pass
-  double max_queue_delay_ms = 2.0;  // longest the oldest request waits for the batch to fill
+  int max_batch_size = 4;           // most requests per forward pass
+  double max_queue_delay_ms = 0.0;  // longest the oldest request waits for the batch to fill (0 = greedy)
   int queue_capacity = 64;          // requests waiting beyond this are refused
 
   Status Validate() const;

@@ -24,8 +24,12 @@ struct ServerConfig {
   std::string listen = "127.0.0.1:50051";          // gRPC address, HOST:PORT (port 0 = OS chooses)
   std::string metrics_listen = "127.0.0.1:9464";   // metrics address, HOST:PORT; empty = no metrics
   std::string model_path = "models/weights/compact";  // directory of the exported model
-  int max_batch_size = 8;                          // most requests run in one forward pass
-  double max_queue_delay_ms = 2.0;                 // longest a request waits for its batch to fill
+  // Batch 4 is this model's sweet spot on a 2-core CPU (pace_models_bench, bf16: 18.3 ms at batch 1, 53.5 ms
+  // at 4 = 1.37x the throughput, 214 ms at 8 = slower than batch 1: activations stop fitting in cache).
+  int max_batch_size = 4;                          // most requests run in one forward pass
+  // 0 = greedy: a free worker takes whatever is queued at once; batches form from what arrives while the
+  // previous batch computes, so a lone caller never waits for company.
+  double max_queue_delay_ms = 0.0;                 // longest a request waits for its batch to fill
   int queue_capacity = 64;                         // queued requests beyond this get RESOURCE_EXHAUSTED
   int intra_op_threads = 2;                        // libtorch intra-op threads for inference
   int64_t max_message_bytes = 4 * 1024 * 1024;     // larger requests are refused by gRPC
