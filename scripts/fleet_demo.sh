@@ -42,7 +42,9 @@ mkdir -p "$OUT"
 rm -f "$OUT"/*.result.json "$OUT"/*.png "$OUT"/*.csv
 
 # Held-out worlds: the test split (80 % of 10 worlds here, so there are enough for the fleet).
+# Enough worlds that each split gets some (pace-datagen refuses fewer): robots reuse test worlds in turn.
 WORLDS_N=$(( ROBOTS * 5 / 4 + 2 ))
+(( WORLDS_N < 12 )) && WORLDS_N=12
 "$BIN/pace-datagen" --worlds "$WORLDS_N" --seed 2024 --out "$WORK/data" --samples-per-world 1 \
   --train-fraction 0.1 --val-fraction 0.1 --threads 2 --quiet 2>"$WORK/datagen.log"
 mapfile -t TEST_WORLDS < <(grep -l '"split": *"test"' "$WORK"/data/worlds/*.json | sort)
