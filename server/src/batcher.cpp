@@ -43,10 +43,11 @@ Status Batcher::Submit(BatchItem item) {
 void Batcher::Shutdown() {
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (stopping_ && !worker_.joinable()) return;
     stopping_ = true;
   }
   cv_.notify_all();
+  // join_mu_ makes concurrent Shutdown() calls safe: exactly one joins, the others wait for it.
+  std::lock_guard<std::mutex> join_lock(join_mu_);
   if (worker_.joinable()) worker_.join();
 }
 

@@ -74,6 +74,7 @@ class Batcher {
   std::condition_variable cv_;
   std::deque<BatchItem> queue_;
   bool stopping_ = false;
+  std::mutex join_mu_;  // serialises joining the worker
   std::thread worker_;
 };
 
