@@ -40,6 +40,15 @@ Status Batcher::Submit(BatchItem item) {
   return Status::Ok();
 }
 
+bool Batcher::Drain(Clock::time_point deadline) {
+  std::unique_lock<std::mutex> lock(mu_);
+  draining_ = true;
+  cv_.notify_all();
+  const bool idle = idle_cv_.wait_until(lock, deadline, [&] { return queue_.empty() && !running_; });
+  draining_ = false;
+  return idle;
+}
+
 void Batcher::Shutdown() {
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -68,7 +77,8 @@ void Batcher::Loop() {
       if (queue_.empty()) return;  // stopping and drained
       // Let the batch fill until the oldest request has waited max_delay (no waiting when draining).
       const Clock::time_point fire_at = queue_.front().enqueued + max_delay;
-      while (!stopping_ && static_cast<int>(queue_.size()) < options_.max_batch_size && Clock::now() < fire_at) {
+      while (!stopping_ && !draining_ && static_cast<int>(queue_.size()) < options_.max_batch_size &&
+             Clock::now() < fire_at) {
         cv_.wait_until(lock, fire_at);
       }
       const size_t n = std::min(queue_.size(), static_cast<size_t>(options_.max_batch_size));
@@ -77,9 +87,15 @@ void Batcher::Loop() {
         queue_.pop_front();
       }
       if (metrics_) metrics_->SetQueueDepth(static_cast<int>(queue_.size()));
+      running_ = true;
     }
     RunBatch(batch);
     batch.clear();
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      running_ = false;
+      if (queue_.empty()) idle_cv_.notify_all();
+    }
   }
 }
 

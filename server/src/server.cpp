@@ -5,6 +5,7 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <mutex>
@@ -27,6 +28,9 @@
 
 namespace pace::server {
 namespace {
+
+// How long shutdown waits, after the batcher drained, for the last answers to be written to their sockets.
+constexpr int kShutdownLingerMs = 100;
 
 Clock::time_point SteadyDeadline(const grpc::CallbackServerContext* ctx) {
   const auto d = ctx->deadline();
@@ -320,9 +324,19 @@ void PaceServer::Shutdown() {
   impl_->fleet->Shutdown();  // Fleet: end robot and watch streams now rather than after the grace period
   const auto grace = std::chrono::duration_cast<std::chrono::system_clock::duration>(
       std::chrono::duration<double>(impl_->shared.config.shutdown_grace_s));
-  // Shutdown with a deadline: waits for in-flight RPCs (their batches finish on the batcher thread), then
-  // cancels whatever is left. The batcher is drained after, so no accepted request is dropped silently.
-  impl_->grpc_server->Shutdown(std::chrono::system_clock::now() + grace);
+  const auto grace_end = std::chrono::system_clock::now() + grace;
+  // New forecasts are refused from here (shutting_down). Answer the accepted ones first, while every
+  // connection is still open: gRPC closes a transport as soon as its last call completes, and a client
+  // whose answer was still in the socket then reads a connection reset instead of its forecast.
+  if (impl_->shared.batcher) {
+    const auto steady_end = Clock::now() + std::chrono::duration_cast<Clock::duration>(grace);
+    if (!impl_->shared.batcher->Drain(steady_end)) spdlog::warn("shutdown: forecasts still queued at the grace limit");
+    // Let the last answers leave before the transports close (they were handed to gRPC, not yet sent).
+    std::this_thread::sleep_for(std::chrono::milliseconds(kShutdownLingerMs));
+  }
+  // Shutdown with a deadline: waits for in-flight RPCs, then cancels whatever is left. The batcher is shut
+  // down after, so no accepted request is dropped silently.
+  impl_->grpc_server->Shutdown(std::max(grace_end, std::chrono::system_clock::now()));
   if (impl_->shared.batcher) impl_->shared.batcher->Shutdown();
   if (impl_->http) impl_->http->stop();
   if (impl_->http_thread.joinable()) impl_->http_thread.join();

@@ -149,6 +149,45 @@ TEST(BatcherTest, FullQueueRefusesAtOnceAndShutdownDrains) {
   EXPECT_EQ(submit().code(), StatusCode::kUnavailable);
 }
 
+TEST(BatcherTest, DrainRunsWhatIsQueuedWithoutWaitingForTheBatchToFill) {
+  auto rt = LoadRuntime();
+  ASSERT_NE(rt, nullptr);
+  std::promise<void> release;
+  std::shared_future<void> gate = release.get_future().share();
+  std::atomic<bool> block{true};
+  auto run = [&](const std::vector<models::ForecastInput>& in) {
+    if (block.load()) gate.wait();
+    return rt->Run(in);
+  };
+  BatcherOptions o;
+  o.max_batch_size = 8;
+  o.max_queue_delay_ms = 1000;  // without Drain the two requests below would wait a full second
+  Metrics metrics;
+  auto b = Batcher::Create(o, run, &metrics);
+  ASSERT_TRUE(b.ok());
+  std::atomic<int> ok{0};
+  for (int i = 0; i < 2; ++i) {
+    BatchItem item;
+    item.input = Input(i);
+    item.done = [&](StatusOr<Forecast> f) { ok += f.ok(); };
+    ASSERT_TRUE((*b)->Submit(std::move(item)).ok());
+  }
+  // The batch is held in `run`: Drain must report that it is not idle when its deadline passes...
+  EXPECT_FALSE((*b)->Drain(Clock::now() + std::chrono::milliseconds(50)));
+  EXPECT_EQ(ok.load(), 0);
+  // ...and once released, return with both answered.
+  block = false;
+  release.set_value();
+  EXPECT_TRUE((*b)->Drain(Clock::now() + std::chrono::seconds(60)));
+  EXPECT_EQ(ok.load(), 2);
+  EXPECT_TRUE((*b)->Drain(Clock::now()));  // idle already: true at once
+  EXPECT_TRUE((*b)->Submit(BatchItem{Input(0), Clock::time_point::max(), nullptr,
+                                     [&](StatusOr<Forecast> f) { ok += f.ok(); }, {}})
+                  .ok());  // still accepts after a drain
+  (*b)->Shutdown();
+  EXPECT_EQ(ok.load(), 3);
+}
+
 TEST(BatcherTest, BadOptions) {
   BatcherOptions o;
   o.max_batch_size = 0;

@@ -256,6 +256,8 @@ TEST(ServerTest, ShutdownDrainsInFlightCalls) {
   const int port = server->port();
   std::atomic<int> ok{0}, failed{0};
   std::atomic<int> started{0};
+  std::mutex mu;
+  std::vector<std::string> errors;
   std::vector<std::thread> threads;
   for (int i = 0; i < 4; ++i) {
     threads.emplace_back([&] {
@@ -263,6 +265,10 @@ TEST(ServerTest, ShutdownDrainsInFlightCalls) {
       v1::ForecastResponse resp;
       grpc::Status s = CallForecast(port, Request(0, Direction::kRight), &resp);
       (s.ok() ? ok : failed)++;
+      if (!s.ok()) {
+        std::lock_guard<std::mutex> lock(mu);
+        errors.push_back(std::to_string(s.error_code()) + ": " + s.error_message());
+      }
     });
   }
   // Wait until all four are queued in the server, then shut down while they wait for their batch.
@@ -273,6 +279,7 @@ TEST(ServerTest, ShutdownDrainsInFlightCalls) {
   for (auto& t : threads) t.join();
   EXPECT_EQ(ok.load(), 4);
   EXPECT_EQ(failed.load(), 0);
+  for (const std::string& e : errors) ADD_FAILURE() << "call failed: " << e;
 }
 
 TEST(ServerTest, LanguageParsesAndRefusesClearly) {

@@ -57,6 +57,11 @@ class Batcher {
   // refused, `done` is not called.
   Status Submit(BatchItem item);
 
+  // Runs what is queued without waiting for batches to fill, and returns once the queue is empty and no
+  // batch is running (true) or at `deadline` (false). Still accepts work meanwhile; the caller stops the
+  // sources first. The server calls it on shutdown before closing connections, so the answers of drained
+  // requests are on the wire before the transports go.
+  bool Drain(Clock::time_point deadline);
   // Stops accepting, runs everything already queued, and joins the worker. Idempotent.
   void Shutdown();
 
@@ -74,6 +79,9 @@ class Batcher {
   std::condition_variable cv_;
   std::deque<BatchItem> queue_;
   bool stopping_ = false;
+  bool draining_ = false;  // Drain() in progress: batches fire at once
+  bool running_ = false;   // a batch is being computed (its `done` callbacks included)
+  std::condition_variable idle_cv_;
   std::mutex join_mu_;  // serialises joining the worker
   std::thread worker_;
 };
