@@ -60,6 +60,17 @@ def load_model(checkpoint):
     return model, cfg, ck
 
 
+def _run_args(checkpoint, ck):
+    """The training arguments: from the checkpoint, else from the run's run.json beside it (older best.pt)."""
+    if ck.get("args"):
+        return ck["args"]
+    run_json = os.path.join(os.path.dirname(os.path.abspath(checkpoint)), "run.json")
+    if os.path.exists(run_json):
+        with open(run_json) as f:
+            return json.load(f).get("args", {})
+    return {}
+
+
 def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
     model, cfg, ck = load_model(checkpoint)
     os.makedirs(out, exist_ok=True)
@@ -109,7 +120,8 @@ def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
                    "heatmap": "float32 (B, 240, 240), 0..1"},
         "grid": {"width": networks.GRID, "height": networks.GRID, "resolution_m": dataset.RESOLUTION_M},
         "training": {"data_manifest_sha256": data_hash, "state": ck.get("state", {}),
-                     "run": _portable_args(ck.get("args", {}))},
+                     "run": _portable_args(_run_args(checkpoint, ck)),
+                     "validation": ck.get("metrics", {})},
         "metrics": metrics or {},
     }
     with open(os.path.join(out, "model.json"), "w") as f:

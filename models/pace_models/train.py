@@ -220,13 +220,13 @@ def main(argv=None):
             print("epoch", json.dumps(row), flush=True)
             if m["val_loss"] < state["best_val"]:
                 state["best_val"] = m["val_loss"]
-                torch.save({"model": model.state_dict(), "config": cfg.to_json(), "metrics": m, "state": state},
-                           os.path.join(args.out, "best.pt"))
+                torch.save({"model": model.state_dict(), "config": cfg.to_json(), "metrics": m, "state": state,
+                            "args": vars(args)}, os.path.join(args.out, "best.pt"))
             state["epoch"] += 1
             state["pos"] = 0
         save_checkpoint(ckpt_path, model, opt, state, cfg, args)
     # The final weights, whatever the validation said, for short runs and the tests.
-    torch.save({"model": model.state_dict(), "config": cfg.to_json(), "state": state},
+    torch.save({"model": model.state_dict(), "config": cfg.to_json(), "state": state, "args": vars(args)},
                os.path.join(args.out, "last.pt"))
     print(f"done: {state['step']} steps", flush=True)
     return 0
