@@ -10,6 +10,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <map>
 
 #include <nlohmann/json.hpp>
 
@@ -28,13 +29,15 @@ double MacsPerSample() {
   return j.is_discarded() ? 0.0 : j.value("macs_per_sample", 0.0);
 }
 
-pace::models::ForecasterRuntime* Runtime(pace::models::Precision p) {
-  static std::unique_ptr<pace::models::ForecasterRuntime> fp32, bf16;
-  auto& slot = p == pace::models::Precision::kFloat32 ? fp32 : bf16;
+// max_forward_batch 4 is the runtime's default (larger batches run in chunks of 4); 0 = one pass.
+pace::models::ForecasterRuntime* Runtime(pace::models::Precision p, int max_forward_batch = 4) {
+  static std::map<std::pair<int, int>, std::unique_ptr<pace::models::ForecasterRuntime>> loaded;
+  auto& slot = loaded[{static_cast<int>(p), max_forward_batch}];
   if (!slot) {
     pace::models::RuntimeOptions o;
     o.model_dir = ModelDir();
     o.precision = p;
+    o.max_forward_batch = max_forward_batch;
     o.intra_op_threads = 2;
     auto rt = pace::models::ForecasterRuntime::Load(o);
     if (!rt.ok()) return nullptr;
@@ -57,8 +60,8 @@ pace::models::ForecastInput Input() {
   return in;
 }
 
-void Forecast(benchmark::State& state, pace::models::Precision p) {
-  pace::models::ForecasterRuntime* rt = Runtime(p);
+void Forecast(benchmark::State& state, pace::models::Precision p, int max_forward_batch = 4) {
+  pace::models::ForecasterRuntime* rt = Runtime(p, max_forward_batch);
   if (rt == nullptr) {
     state.SkipWithError(("cannot load " + ModelDir()).c_str());
     return;
@@ -77,6 +80,9 @@ void BM_ForecastFp32(benchmark::State& s) { Forecast(s, pace::models::Precision:
 void BM_ForecastBf16(benchmark::State& s) { Forecast(s, pace::models::Precision::kBFloat16); }
 BENCHMARK(BM_ForecastFp32)->Arg(1)->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_ForecastBf16)->Arg(1)->Arg(4)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime();
+// The same batches in one forward pass (no chunking), to show what the chunking buys.
+void BM_ForecastBf16OnePass(benchmark::State& s) { Forecast(s, pace::models::Precision::kBFloat16, 0); }
+BENCHMARK(BM_ForecastBf16OnePass)->Arg(8)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The yardstick: one 3x3 convolution, batch 8, 64 -> 64 channels at 120 x 120 (1.06 GMAC).
 void Conv(benchmark::State& state, bool bf16) {

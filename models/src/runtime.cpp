@@ -19,12 +19,14 @@ namespace pace::models {
 struct ForecasterRuntime::Impl {
   torch::jit::Module module;
   bool with_confidence = true;
+  int max_forward_batch = 0;
 };
 
 Status RuntimeOptions::Validate() const {
   if (model_dir.empty()) return InvalidArgumentError("model_dir is empty");
   PACE_RETURN_IF_ERROR(CheckCount("intra_op_threads", intra_op_threads, 1, 256));
   PACE_RETURN_IF_ERROR(CheckCount("warmup_batches", warmup_batches, 0, 100));
+  PACE_RETURN_IF_ERROR(CheckCount("max_forward_batch", max_forward_batch, 0, ForecasterRuntime::kMaxBatch));
   return Status::Ok();
 }
 
@@ -101,6 +103,7 @@ StatusOr<std::unique_ptr<ForecasterRuntime>> ForecasterRuntime::Load(const Runti
 
   auto impl = std::make_unique<Impl>();
   impl->with_confidence = options.with_confidence;
+  impl->max_forward_batch = options.max_forward_batch;
   at::set_num_threads(options.intra_op_threads);
   try {
     impl->module = torch::jit::load(ts.string());
@@ -151,10 +154,20 @@ StatusOr<std::vector<Forecast>> ForecasterRuntime::Run(const std::vector<Forecas
     std::lock_guard<std::mutex> lock(mu_);
     try {
       c10::InferenceMode guard;
-      auto out = impl_->module.forward({level1, enc}).toTuple();
-      classes = out->elements()[0].toTensor().contiguous();
-      confidence = out->elements()[1].toTensor().to(torch::kFloat32).contiguous();
-      heatmap = out->elements()[2].toTensor().to(torch::kFloat32).contiguous();
+      // Chunks of at most max_forward_batch, concatenated: the same outputs as one pass (the network has
+      // no batch-coupled layers), at the per-sample cost of the best batch size.
+      const int64_t chunk = impl_->max_forward_batch > 0 ? impl_->max_forward_batch : b;
+      std::vector<torch::Tensor> cls, conf, heat;
+      for (int64_t lo = 0; lo < b; lo += chunk) {
+        const int64_t n = std::min(chunk, b - lo);
+        auto out = impl_->module.forward({level1.narrow(0, lo, n), enc.narrow(0, lo, n)}).toTuple();
+        cls.push_back(out->elements()[0].toTensor());
+        conf.push_back(out->elements()[1].toTensor().to(torch::kFloat32));
+        heat.push_back(out->elements()[2].toTensor().to(torch::kFloat32));
+      }
+      classes = (cls.size() == 1 ? cls[0] : torch::cat(cls)).contiguous();
+      confidence = (conf.size() == 1 ? conf[0] : torch::cat(conf)).contiguous();
+      heatmap = (heat.size() == 1 ? heat[0] : torch::cat(heat)).contiguous();
     } catch (const std::exception& e) {
       return InternalError(std::string("model forward pass failed: ") + e.what());
     }

@@ -50,10 +50,11 @@ std::vector<ForecastInput> GoldenInputs() {
   return in;
 }
 
-std::unique_ptr<ForecasterRuntime> LoadFixture(Precision precision) {
+std::unique_ptr<ForecasterRuntime> LoadFixture(Precision precision, int max_forward_batch = 4) {
   RuntimeOptions o;
   o.model_dir = FixtureDir() + "/model";
   o.precision = precision;
+  o.max_forward_batch = max_forward_batch;
   o.intra_op_threads = 1;
   auto rt = ForecasterRuntime::Load(o);
   EXPECT_TRUE(rt.ok()) << rt.status().ToString();
@@ -101,6 +102,33 @@ TEST(RuntimeTest, BatchOfOneEqualsItsRowInABatch) {
   ASSERT_TRUE(both.ok() && second.ok());
   EXPECT_NEAR((*both)[1].subgoal.x(), (*second)[0].subgoal.x(), 1e-4);
   EXPECT_NEAR((*both)[1].subgoal.y(), (*second)[0].subgoal.y(), 1e-4);
+}
+
+// A batch larger than max_forward_batch runs in chunks; the answers must be those of one forward pass,
+// row for row (the network has no batch-coupled layers, so only float summation order may differ).
+TEST(RuntimeTest, ChunkedBatchEqualsOneForwardPass) {
+  auto chunked = LoadFixture(Precision::kFloat32, /*max_forward_batch=*/2);
+  auto whole = LoadFixture(Precision::kFloat32, /*max_forward_batch=*/0);
+  ASSERT_NE(chunked, nullptr);
+  ASSERT_NE(whole, nullptr);
+  const auto golden = GoldenInputs();
+  std::vector<ForecastInput> inputs;
+  for (int i = 0; i < 5; ++i) inputs.push_back(golden[i % golden.size()]);  // chunks of 2, 2 and 1
+  auto a = chunked->Run(inputs);
+  auto b = whole->Run(inputs);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->size(), 5u);
+  for (size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ((*a)[i].batch_size, 5u);
+    EXPECT_NEAR((*a)[i].subgoal.x(), (*b)[i].subgoal.x(), 1e-4) << "row " << i;
+    EXPECT_NEAR((*a)[i].subgoal.y(), (*b)[i].subgoal.y(), 1e-4) << "row " << i;
+    int differ = 0;
+    for (size_t c = 0; c < (*a)[i].level2.cells().size(); ++c) differ += (*a)[i].level2.cells()[c] != (*b)[i].level2.cells()[c];
+    EXPECT_LE(differ, 5) << "row " << i;  // argmax ties at float precision only
+  }
+  RuntimeOptions bad;
+  bad.max_forward_batch = -1;
+  EXPECT_EQ(bad.Validate().message(), "max_forward_batch = -1 must be in 0..256");
 }
 
 TEST(RuntimeTest, Bf16AgreesWithFp32OnTheSubgoal) {

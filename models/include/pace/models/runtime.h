@@ -35,6 +35,10 @@ struct RuntimeOptions {
   Precision precision = Precision::kAuto;  // kAuto: bf16 when the CPU has AVX-512 BF16 or AMX, else fp32
   bool with_confidence = true;    // fill Forecast::cell_confidence
   int warmup_batches = 1;         // forward passes at load time, so the first request is not slow
+  // Largest batch one forward pass takes; a larger Run() batch runs as consecutive chunks of this size.
+  // On a 2-core CPU the per-sample cost falls up to batch 4 and rises after (the full-resolution
+  // activations of larger batches leave the cache; bench/README.md), so 4 is the default. 0: no limit.
+  int max_forward_batch = 4;
 
   Status Validate() const;
 };
