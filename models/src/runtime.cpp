@@ -20,6 +20,7 @@ struct ForecasterRuntime::Impl {
   torch::jit::Module module;
   bool with_confidence = true;
   int max_forward_batch = 0;
+  bool concurrent_runs = false;
 };
 
 Status RuntimeOptions::Validate() const {
@@ -104,6 +105,7 @@ StatusOr<std::unique_ptr<ForecasterRuntime>> ForecasterRuntime::Load(const Runti
   auto impl = std::make_unique<Impl>();
   impl->with_confidence = options.with_confidence;
   impl->max_forward_batch = options.max_forward_batch;
+  impl->concurrent_runs = options.concurrent_runs;
   at::set_num_threads(options.intra_op_threads);
   try {
     impl->module = torch::jit::load(ts.string());
@@ -151,7 +153,8 @@ StatusOr<std::vector<Forecast>> ForecasterRuntime::Run(const std::vector<Forecas
   torch::Tensor classes, confidence, heatmap;
   const auto start = std::chrono::steady_clock::now();
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    std::unique_lock<std::mutex> lock(mu_, std::defer_lock);
+    if (!impl_->concurrent_runs) lock.lock();
     try {
       c10::InferenceMode guard;
       // Chunks of at most max_forward_batch, concatenated: the same outputs as one pass (the network has

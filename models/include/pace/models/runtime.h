@@ -10,9 +10,9 @@
 //   pace::models::ForecastInput in{level1, instructions};
 //   pace::StatusOr<std::vector<pace::Forecast>> out = (*runtime)->Run({in});
 //
-// Threading: Load() once; Run() may be called from any thread (calls are serialised internally: batching,
-// not concurrent forward passes, is how throughput is gained). libtorch's intra-op thread count is a
-// process-wide setting: the last Load() sets it.
+// Threading: Load() once; Run() may be called from any thread. Calls are serialised internally unless
+// RuntimeOptions::concurrent_runs is set. libtorch's intra-op thread count is a process-wide setting: the
+// last Load() sets it.
 #pragma once
 
 #include <memory>
@@ -39,6 +39,10 @@ struct RuntimeOptions {
   // On a 2-core CPU the per-sample cost falls up to batch 4 and rises after (the full-resolution
   // activations of larger batches leave the cache; bench/README.md), so 4 is the default. 0: no limit.
   int max_forward_batch = 4;
+  // false: Run() calls are serialised (one forward pass at a time, using intra_op_threads). true: each
+  // calling thread runs its own pass concurrently (TorchScript inference is re-entrant); meant for
+  // intra_op_threads = 1 with one caller per core, as the server's batcher workers do.
+  bool concurrent_runs = false;
 
   Status Validate() const;
 };
