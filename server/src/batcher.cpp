@@ -8,6 +8,7 @@ Status BatcherOptions::Validate() const {
   PACE_RETURN_IF_ERROR(CheckCount("max_batch_size", max_batch_size, 1, models::ForecasterRuntime::kMaxBatch));
   PACE_RETURN_IF_ERROR(CheckInRange("max_queue_delay_ms", max_queue_delay_ms, 0.0, 1000.0));
   PACE_RETURN_IF_ERROR(CheckCount("queue_capacity", queue_capacity, 1, 1 << 20));
+  PACE_RETURN_IF_ERROR(CheckCount("workers", workers, 1, 64));
   return Status::Ok();
 }
 
@@ -15,7 +16,7 @@ StatusOr<std::unique_ptr<Batcher>> Batcher::Create(const BatcherOptions& options
   PACE_RETURN_IF_ERROR(options.Validate());
   if (!run) return InvalidArgumentError("batcher: no run function");
   std::unique_ptr<Batcher> b(new Batcher(options, std::move(run), metrics));
-  b->worker_ = std::thread([p = b.get()] { p->Loop(); });
+  for (int i = 0; i < options.workers; ++i) b->workers_.emplace_back([p = b.get()] { p->Loop(); });
   return b;
 }
 
@@ -44,7 +45,7 @@ bool Batcher::Drain(Clock::time_point deadline) {
   std::unique_lock<std::mutex> lock(mu_);
   draining_ = true;
   cv_.notify_all();
-  const bool idle = idle_cv_.wait_until(lock, deadline, [&] { return queue_.empty() && !running_; });
+  const bool idle = idle_cv_.wait_until(lock, deadline, [&] { return queue_.empty() && running_ == 0; });
   draining_ = false;
   return idle;
 }
@@ -57,7 +58,9 @@ void Batcher::Shutdown() {
   cv_.notify_all();
   // join_mu_ makes concurrent Shutdown() calls safe: exactly one joins, the others wait for it.
   std::lock_guard<std::mutex> join_lock(join_mu_);
-  if (worker_.joinable()) worker_.join();
+  for (std::thread& w : workers_) {
+    if (w.joinable()) w.join();
+  }
 }
 
 int Batcher::depth() const {
@@ -82,19 +85,20 @@ void Batcher::Loop() {
         cv_.wait_until(lock, fire_at);
       }
       const size_t n = std::min(queue_.size(), static_cast<size_t>(options_.max_batch_size));
+      if (n == 0) continue;  // another worker took them while this one waited
       for (size_t i = 0; i < n; ++i) {
         batch.push_back(std::move(queue_.front()));
         queue_.pop_front();
       }
       if (metrics_) metrics_->SetQueueDepth(static_cast<int>(queue_.size()));
-      running_ = true;
+      ++running_;
     }
     RunBatch(batch);
     batch.clear();
     {
       std::lock_guard<std::mutex> lock(mu_);
-      running_ = false;
-      if (queue_.empty()) idle_cv_.notify_all();
+      --running_;
+      if (queue_.empty() && running_ == 0) idle_cv_.notify_all();
     }
   }
 }

@@ -18,6 +18,7 @@ Status ServerConfig::Validate() const {
   PACE_RETURN_IF_ERROR(CheckInRange("max_queue_delay_ms", max_queue_delay_ms, 0.0, 1000.0));
   PACE_RETURN_IF_ERROR(CheckCount("queue_capacity", queue_capacity, 1, 1 << 20));
   PACE_RETURN_IF_ERROR(CheckCount("intra_op_threads", intra_op_threads, 1, 256));
+  PACE_RETURN_IF_ERROR(CheckCount("inference_workers", inference_workers, 1, 64));
   // A standard forecast request is about 58 KB; 64 KB is the smallest limit that admits one.
   PACE_RETURN_IF_ERROR(CheckCount("max_message_bytes", max_message_bytes, 64 * 1024, 1LL << 30));
   PACE_RETURN_IF_ERROR(CheckInRange("shutdown_grace_s", shutdown_grace_s, 0.0, 600.0));

@@ -179,6 +179,7 @@ struct PaceServer::Impl {
     models::RuntimeOptions opts;
     opts.model_dir = shared.config.model_path;
     opts.intra_op_threads = shared.config.intra_op_threads;
+    opts.concurrent_runs = shared.config.inference_workers > 1;
     spdlog::info("loading model from {}", opts.model_dir);
     StatusOr<std::unique_ptr<models::ForecasterRuntime>> rt = models::ForecasterRuntime::Load(opts);
     std::unique_ptr<Batcher> batcher;
@@ -188,6 +189,7 @@ struct PaceServer::Impl {
       bo.max_batch_size = shared.config.max_batch_size;
       bo.max_queue_delay_ms = shared.config.max_queue_delay_ms;
       bo.queue_capacity = shared.config.queue_capacity;
+      bo.workers = shared.config.inference_workers;
       models::ForecasterRuntime* runtime = rt->get();
       auto b = Batcher::Create(
           bo, [runtime](const std::vector<models::ForecastInput>& in) { return runtime->Run(in); }, &shared.metrics);

@@ -31,6 +31,9 @@ int main(int argc, char** argv) {
   app.add_option("--queue-capacity", config.queue_capacity, "queued requests beyond this: RESOURCE_EXHAUSTED")
       ->capture_default_str();
   app.add_option("--threads", config.intra_op_threads, "libtorch intra-op threads")->capture_default_str();
+  app.add_option("--inference-workers", config.inference_workers,
+                 "batches computed at once, each with --threads threads (2 workers x 1 thread suits 2 cores)")
+      ->capture_default_str();
   app.add_option("--max-message-bytes", config.max_message_bytes, "largest request accepted")->capture_default_str();
   app.add_option("--shutdown-grace-s", config.shutdown_grace_s, "time for in-flight work on SIGTERM")
       ->capture_default_str();

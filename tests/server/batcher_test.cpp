@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <condition_variable>
 #include <future>
 
 namespace pace::server {
@@ -186,6 +187,44 @@ TEST(BatcherTest, DrainRunsWhatIsQueuedWithoutWaitingForTheBatchToFill) {
                   .ok());  // still accepts after a drain
   (*b)->Shutdown();
   EXPECT_EQ(ok.load(), 3);
+}
+
+// With two workers two batches are computed at the same time: each run waits (up to 60 s) until the other
+// has started too. With one worker the second could only start after the first returned.
+TEST(BatcherTest, TwoWorkersComputeTwoBatchesAtOnce) {
+  auto rt = LoadRuntime();
+  ASSERT_NE(rt, nullptr);
+  std::mutex mu;
+  std::condition_variable cv;
+  int inside = 0, most_inside = 0;
+  auto run = [&](const std::vector<models::ForecastInput>& in) {
+    {
+      std::unique_lock<std::mutex> lock(mu);
+      most_inside = std::max(most_inside, ++inside);
+      cv.notify_all();
+      cv.wait_for(lock, std::chrono::seconds(60), [&] { return most_inside >= 2; });
+      --inside;
+    }
+    return rt->Run(in);
+  };
+  BatcherOptions o;
+  o.max_batch_size = 1;
+  o.workers = 2;
+  auto b = Batcher::Create(o, run, nullptr);
+  ASSERT_TRUE(b.ok());
+  std::atomic<int> ok{0};
+  for (int i = 0; i < 2; ++i) {
+    BatchItem item;
+    item.input = Input(i);
+    item.done = [&](StatusOr<Forecast> f) { ok += f.ok(); };
+    ASSERT_TRUE((*b)->Submit(std::move(item)).ok());
+  }
+  EXPECT_TRUE((*b)->Drain(Clock::now() + std::chrono::seconds(120)));
+  EXPECT_EQ(ok.load(), 2);
+  EXPECT_EQ(most_inside, 2);
+  (*b)->Shutdown();
+  o.workers = 0;
+  EXPECT_EQ(Batcher::Create(o, run, nullptr).status().message(), "workers = 0 must be in 1..64");
 }
 
 TEST(BatcherTest, BadOptions) {

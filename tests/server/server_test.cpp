@@ -138,8 +138,8 @@ TEST(ServerTest, NotServingWhileTheModelCannotLoad) {
   EXPECT_EQ(st.error_code(), grpc::StatusCode::UNAVAILABLE);
 }
 
-TEST(ServerTest, ConcurrentCallersGetTheirOwnAnswers) {
-  auto server = StartReady();
+void ExpectOwnAnswers(ServerConfig config) {
+  auto server = StartReady(config);
   ASSERT_NE(server, nullptr);
   // Reference answers, one caller at a time.
   constexpr int kCallers = 8;
@@ -170,6 +170,15 @@ TEST(ServerTest, ConcurrentCallersGetTheirOwnAnswers) {
   for (auto& t : threads) t.join();
   EXPECT_EQ(failures.load(), 0);
   EXPECT_EQ(mismatches.load(), 0);
+}
+
+TEST(ServerTest, ConcurrentCallersGetTheirOwnAnswers) { ExpectOwnAnswers(TestConfig()); }
+
+// Two batcher workers run forward passes at the same time: still no cross-talk.
+TEST(ServerTest, ConcurrentCallersGetTheirOwnAnswersWithTwoInferenceWorkers) {
+  ServerConfig c = TestConfig();
+  c.inference_workers = 2;
+  ExpectOwnAnswers(c);
 }
 
 TEST(ServerTest, BadInputsGetInvalidArgumentAndTheServerKeepsServing) {

@@ -1,6 +1,6 @@
 // pace/server/batcher.h — the dynamic batcher: requests from every caller run together.
 //
-// Requests queue up to `queue_capacity`; one worker thread takes up to `max_batch_size` of them at a time,
+// Requests queue up to `queue_capacity`; each of `workers` threads takes up to `max_batch_size` of them at a time,
 // waiting at most `max_queue_delay_ms` after the oldest arrived for the batch to fill (Triton's dynamic
 // batching), and runs the batch in one forward pass. Inference therefore never runs on a gRPC thread.
 // A full queue refuses at once (RESOURCE_EXHAUSTED, "server overloaded"); a request whose deadline passed
@@ -34,6 +34,9 @@ struct BatcherOptions {
   int max_batch_size = 4;           // most requests per forward pass
   double max_queue_delay_ms = 0.0;  // longest the oldest request waits for the batch to fill (0 = greedy)
   int queue_capacity = 64;          // requests waiting beyond this are refused
+  // Batches computed at once, each on its own worker thread (Triton's instance count). On a 2-core CPU
+  // two single-threaded forward passes outrun one two-threaded pass; see bench/README.md.
+  int workers = 1;
 
   Status Validate() const;
 };
@@ -80,10 +83,10 @@ class Batcher {
   std::deque<BatchItem> queue_;
   bool stopping_ = false;
   bool draining_ = false;  // Drain() in progress: batches fire at once
-  bool running_ = false;   // a batch is being computed (its `done` callbacks included)
+  int running_ = 0;        // batches being computed (their `done` callbacks included)
   std::condition_variable idle_cv_;
-  std::mutex join_mu_;  // serialises joining the worker
-  std::thread worker_;
+  std::mutex join_mu_;  // serialises joining the workers
+  std::vector<std::thread> workers_;
 };
 
 }  // namespace pace::server

@@ -26,12 +26,15 @@ struct ServerConfig {
   std::string model_path = "models/weights/compact";  // directory of the exported model
   // Batch 4 is this model's sweet spot on a 2-core CPU (pace_models_bench, bf16: 18.3 ms at batch 1, 53.5 ms
   // at 4 = 1.37x the throughput, 214 ms at 8 = slower than batch 1: activations stop fitting in cache).
-  int max_batch_size = 4;                          // most requests run in one forward pass
+  int max_batch_size = 2;                          // most requests run in one forward pass
   // 0 = greedy: a free worker takes whatever is queued at once; batches form from what arrives while the
   // previous batch computes, so a lone caller never waits for company.
   double max_queue_delay_ms = 0.0;                 // longest a request waits for its batch to fill
   int queue_capacity = 64;                         // queued requests beyond this get RESOURCE_EXHAUSTED
-  int intra_op_threads = 2;                        // libtorch intra-op threads for inference
+  int intra_op_threads = 1;                        // libtorch intra-op threads per inference worker
+  int inference_workers = 2;                       // batches computed at once (each with intra_op_threads)
+  // Defaults measured on 2 cores (bench/README.md): 2 workers x 1 thread at max batch 2 serve 1.56x the
+  // requests/s of one 2-thread worker at batch 1; one 2-thread worker has the lowest latency for one caller.
   int64_t max_message_bytes = 4 * 1024 * 1024;     // larger requests are refused by gRPC
   double shutdown_grace_s = 5.0;                   // time allowed for in-flight work on SIGTERM
 
