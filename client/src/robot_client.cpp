@@ -6,10 +6,8 @@
 #include <atomic>
 #include <condition_variable>
 #include <deque>
-#include <fstream>
 #include <mutex>
 #include <set>
-#include <sstream>
 #include <thread>
 
 #include "pace/core/config.h"
@@ -29,14 +27,6 @@ namespace {
 // Observations kept after sending, so a forecast can be paired with the grid and pose it answers. A
 // forecast answering an older one is dropped (64 at 5 Hz is 13 s: stale long before).
 constexpr size_t kSentHistory = 64;
-
-StatusOr<std::string> ReadFile(const char* field, const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return InvalidArgumentError(std::string(field) + " \"" + path + "\": cannot be read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 void ToProto(const RobotObservation& o, uint64_t seq, v1::Observation* m) {
   m->set_sequence(seq);
@@ -77,13 +67,13 @@ struct RobotClient::Impl {
       return Status::Ok();
     }
     grpc::SslCredentialsOptions opts;
-    StatusOr<std::string> ca = ReadFile("tls_ca_file", config.tls_ca_file);
+    StatusOr<std::string> ca = ReadSettingFile("tls_ca_file", config.tls_ca_file);
     if (!ca.ok()) return ca.status();
     opts.pem_root_certs = *ca;
     if (!config.tls_cert_file.empty()) {
-      StatusOr<std::string> cert = ReadFile("tls_cert_file", config.tls_cert_file);
+      StatusOr<std::string> cert = ReadSettingFile("tls_cert_file", config.tls_cert_file);
       if (!cert.ok()) return cert.status();
-      StatusOr<std::string> key = ReadFile("tls_key_file", config.tls_key_file);
+      StatusOr<std::string> key = ReadSettingFile("tls_key_file", config.tls_key_file);
       if (!key.ok()) return key.status();
       opts.pem_cert_chain = *cert;
       opts.pem_private_key = *key;

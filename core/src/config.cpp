@@ -1,6 +1,7 @@
 #include "pace/core/config.h"
 
 #include <cmath>
+#include <fstream>
 #include <sstream>
 
 namespace pace {
@@ -55,6 +56,14 @@ StatusOr<HostPort> ParseHostPort(const std::string& name, const std::string& val
   const int port = std::stoi(port_text);
   if (port > 65535) return bad("has a port above 65535");
   return HostPort{host, port};
+}
+
+StatusOr<std::string> ReadSettingFile(const std::string& name, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return InvalidArgumentError(name + " \"" + path + "\": cannot be read");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 }  // namespace pace

@@ -1,20 +1,18 @@
 #include "auth.h"
 
 #include <algorithm>
-#include <fstream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
+
+#include "pace/core/config.h"
 
 namespace pace::server {
 
 StatusOr<AuthTable> AuthTable::Load(const std::string& path) {
   if (path.empty()) return AuthTable();
-  std::ifstream in(path);
-  if (!in) return InvalidArgumentError("auth_file \"" + path + "\": cannot be read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return FromJson(ss.str(), path);
+  StatusOr<std::string> text = ReadSettingFile("auth_file", path);
+  if (!text.ok()) return text.status();
+  return FromJson(*text, path);
 }
 
 StatusOr<AuthTable> AuthTable::FromJson(const std::string& text, const std::string& source) {

@@ -1,31 +1,19 @@
 #include "tls.h"
 
-#include <fstream>
-#include <sstream>
+#include "pace/core/config.h"
 
 namespace pace::server {
-namespace {
-
-StatusOr<std::string> ReadFile(const char* field, const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return InvalidArgumentError(std::string(field) + " \"" + path + "\": cannot be read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-}  // namespace
 
 StatusOr<std::shared_ptr<grpc::ServerCredentials>> MakeServerCredentials(const ServerConfig& config) {
   if (config.tls_cert_file.empty()) return grpc::InsecureServerCredentials();
-  StatusOr<std::string> cert = ReadFile("tls_cert_file", config.tls_cert_file);
+  StatusOr<std::string> cert = ReadSettingFile("tls_cert_file", config.tls_cert_file);
   if (!cert.ok()) return cert.status();
-  StatusOr<std::string> key = ReadFile("tls_key_file", config.tls_key_file);
+  StatusOr<std::string> key = ReadSettingFile("tls_key_file", config.tls_key_file);
   if (!key.ok()) return key.status();
   grpc::SslServerCredentialsOptions opts;
   opts.pem_key_cert_pairs.push_back({*key, *cert});
   if (!config.tls_client_ca_file.empty()) {
-    StatusOr<std::string> ca = ReadFile("tls_client_ca_file", config.tls_client_ca_file);
+    StatusOr<std::string> ca = ReadSettingFile("tls_client_ca_file", config.tls_client_ca_file);
     if (!ca.ok()) return ca.status();
     opts.pem_root_certs = *ca;
     opts.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;

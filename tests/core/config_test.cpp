@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <limits>
 
 namespace pace {
@@ -44,6 +45,29 @@ TEST(ConfigTest, ParseHostPort) {
   EXPECT_FALSE(ParseHostPort("listen", ":80").ok());
   EXPECT_FALSE(ParseHostPort("listen", "::1:80").ok());
   EXPECT_FALSE(ParseHostPort("listen", "h:99999999999").ok());
+}
+
+}  // namespace
+}  // namespace pace
+
+namespace pace {
+namespace {
+
+// Reads back exactly the bytes written (binary, with a NUL and no trailing newline), and names the setting
+// and path when the file is missing.
+TEST(ConfigTest, ReadSettingFile) {
+  const std::string path = std::string(PACE_BINARY_DIR) + "/read_setting_file_test.bin";
+  const std::string bytes("line one\nline\0two", 17);
+  {
+    std::ofstream out(path, std::ios::binary);
+    out << bytes;
+  }
+  StatusOr<std::string> got = ReadSettingFile("tls_cert_file", path);
+  ASSERT_TRUE(got.ok()) << got.status().ToString();
+  EXPECT_EQ(*got, bytes);
+  StatusOr<std::string> missing = ReadSettingFile("tls_cert_file", path + ".missing");
+  EXPECT_EQ(missing.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(missing.status().message(), "tls_cert_file \"" + path + ".missing\": cannot be read");
 }
 
 }  // namespace

@@ -150,6 +150,16 @@ TEST(BatcherTest, FullQueueRefusesAtOnceAndShutdownDrains) {
   EXPECT_EQ(submit().code(), StatusCode::kUnavailable);
 }
 
+// Submits inputs 0..n-1, each counting a successful answer into `ok`; every submission must be accepted.
+void SubmitCounted(Batcher& b, int n, std::atomic<int>& ok) {
+  for (int i = 0; i < n; ++i) {
+    BatchItem item;
+    item.input = Input(i);
+    item.done = [&ok](StatusOr<Forecast> f) { ok += f.ok(); };
+    ASSERT_TRUE(b.Submit(std::move(item)).ok()) << "submission " << i;
+  }
+}
+
 TEST(BatcherTest, DrainRunsWhatIsQueuedWithoutWaitingForTheBatchToFill) {
   auto rt = LoadRuntime();
   ASSERT_NE(rt, nullptr);
@@ -167,12 +177,7 @@ TEST(BatcherTest, DrainRunsWhatIsQueuedWithoutWaitingForTheBatchToFill) {
   auto b = Batcher::Create(o, run, &metrics);
   ASSERT_TRUE(b.ok());
   std::atomic<int> ok{0};
-  for (int i = 0; i < 2; ++i) {
-    BatchItem item;
-    item.input = Input(i);
-    item.done = [&](StatusOr<Forecast> f) { ok += f.ok(); };
-    ASSERT_TRUE((*b)->Submit(std::move(item)).ok());
-  }
+  SubmitCounted(**b, 2, ok);
   // The batch is held in `run`: Drain must report that it is not idle when its deadline passes...
   EXPECT_FALSE((*b)->Drain(Clock::now() + std::chrono::milliseconds(50)));
   EXPECT_EQ(ok.load(), 0);
@@ -213,12 +218,7 @@ TEST(BatcherTest, TwoWorkersComputeTwoBatchesAtOnce) {
   auto b = Batcher::Create(o, run, nullptr);
   ASSERT_TRUE(b.ok());
   std::atomic<int> ok{0};
-  for (int i = 0; i < 2; ++i) {
-    BatchItem item;
-    item.input = Input(i);
-    item.done = [&](StatusOr<Forecast> f) { ok += f.ok(); };
-    ASSERT_TRUE((*b)->Submit(std::move(item)).ok());
-  }
+  SubmitCounted(**b, 2, ok);
   EXPECT_TRUE((*b)->Drain(Clock::now() + std::chrono::seconds(120)));
   EXPECT_EQ(ok.load(), 2);
   EXPECT_EQ(most_inside, 2);
