@@ -38,9 +38,11 @@ stop_server
 echo "== 2b. 16 callers, 1 worker x 2 threads, max batch 1 (the batch-size-1 reference) =="
 start_server 1 64 --inference-workers 1 --threads 2
 "$bin/pace-load" --target "127.0.0.1:$port" --callers 16 --seconds "$secs" --label "16 callers, 1x2, batch=1"
+"$bin/pace-load" --target "127.0.0.1:$port" --callers 16 --rate 60 --seconds "$secs" --label "16 callers at 60/s, 1x2, batch=1"
 stop_server
 echo "== 2c. 16 callers, the defaults: 2 workers x 1 thread, max batch 2 =="
 start_server 2 64
+"$bin/pace-load" --target "127.0.0.1:$port" --callers 1 --seconds "$secs" --label "1 caller, 2x1, batch<=2"
 "$bin/pace-load" --target "127.0.0.1:$port" --callers 16 --seconds "$secs" --label "16 callers, 2x1, batch<=2"
 "$bin/pace-load" --target "127.0.0.1:$port" --callers 16 --rate 60 --seconds "$secs" --label "16 callers at 60/s, 2x1, batch<=2"
 stop_server
