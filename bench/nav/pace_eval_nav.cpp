@@ -55,6 +55,9 @@ int main(int argc, char** argv) {
   app.add_option("--start", start, "start x,y for --world (metres, world frame)");
   app.add_option("--goal", goal, "goal x,y for --world");
   app.add_flag("--no-progress", no_progress, "no progress bar");
+  app.add_option("--lethal-margin", config.episode.costmap.lethal_margin_cells,
+                 "costmap lethal distance beyond the robot radius, in cells")
+      ->capture_default_str();
   std::string goal_metric = "geodesic";
   app.add_option("--goal-metric", goal_metric, "planner goal distance: geodesic or euclidean")
       ->check(CLI::IsMember({"geodesic", "euclidean"}))

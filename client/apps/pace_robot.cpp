@@ -129,9 +129,11 @@ int main(int argc, char** argv) {
       auto oracle = pace::sim::RunOracle(*path, turns, pose, latest.level1, latest.level1, {}, s_hint);
       if (oracle.ok()) {
         latest.g1 = oracle->g1;
+        latest.g1_is_goal = oracle->g1_s >= path->length() - 1e-6;
         s_hint = oracle->progress_s;
       } else {
         latest.g1 = pose.ToLocal(goal);
+        latest.g1_is_goal = true;
       }
       latest.pose = pose;
       latest.velocity = twist;

@@ -40,7 +40,10 @@ StatusOr<ControlOutput> LocalController::Step(const RobotObservation& latest, co
   state.velocity = current;
   planner::Subgoals goals;
   goals.g1 = frame.g1;
-  if (with_l2) goals.g2 = forecast->forecast.subgoal;
+  // Once the goal itself is in view it is the only goal (as in the navigation evaluation), and the robot
+  // parks on it (planner/README.md, "arrival").
+  if (with_l2 && !frame.g1_is_goal) goals.g2 = forecast->forecast.subgoal;
+  goals.final_goal = frame.g1_is_goal;
   PACE_RETURN_IF_ERROR(planner_->Plan(state, costmap_, goals, &result_));
   out.command = result_.command;
   out.used_forecast = with_l2;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "pace/core/config.h"
+#include "internal/arrival.h"
 
 namespace pace::planner {
 
@@ -29,8 +30,28 @@ GoalGeometry MakeGoalGeometry(const Subgoals& goals, const CostWeights& weights)
     g.g2y = static_cast<float>(goals.g2->y());
     g.beta = static_cast<float>(weights.level1_goal_share);
   }
+  g.final_goal = goals.final_goal;
   return g;
 }
+
+void FindArrival(const GoalGeometry& g, const CostWeights& w, const Eigen::ArrayXXf& x,
+                 const Eigen::ArrayXXf& y, int k0, int k1, Eigen::ArrayXi& arrival) {
+  const int steps = static_cast<int>(x.cols());
+  const Eigen::Index rows = x.rows();
+  const float fx = g.final_x(), fy = g.final_y();
+  const float tol2 = static_cast<float>(w.goal_tolerance_m * w.goal_tolerance_m);
+  for (int k = k0; k < k1; ++k) arrival[k] = steps;
+  // Backwards in time, so the last write per row is its first arrival; contiguous and branch-free.
+  for (int t = steps - 1; t >= 0; --t) {
+    const float* xc = x.data() + t * rows;
+    const float* yc = y.data() + t * rows;
+    for (int k = k0; k < k1; ++k) {
+      const float d2 = (xc[k] - fx) * (xc[k] - fx) + (yc[k] - fy) * (yc[k] - fy);
+      arrival[k] = d2 <= tol2 ? t : arrival[k];
+    }
+  }
+}
+
 
 float GoalDistance(const GoalGeometry& g, float x, float y) {
   const float d1 = std::sqrt((x - g.g1x) * (x - g.g1x) + (y - g.g1y) * (y - g.g1y));
@@ -41,7 +62,7 @@ float GoalDistance(const GoalGeometry& g, float x, float y) {
 
 void AddObstacleCost(const Costmap& map, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
                      const Eigen::ArrayXXf& y, int k0, int k1, Eigen::ArrayXf& cost,
-                     Eigen::ArrayXi& first_collision) {
+                     Eigen::ArrayXi& first_collision, const Eigen::ArrayXi* arrival) {
   const int steps = static_cast<int>(x.cols());
   const Eigen::Index rows = x.rows();
   const float per_step_collision = static_cast<float>(w.collision_cost / std::max(steps, 1));
@@ -52,11 +73,17 @@ void AddObstacleCost(const Costmap& map, const CostWeights& w, double dt, const 
     const float* xc = x.data() + t * rows;
     const float* yc = y.data() + t * rows;
     for (int k = k0; k < k1; ++k) {
+      if (arrival != nullptr && t > (*arrival)[k]) continue;  // parked at the goal
       if (first_collision[k] < t) {
         cost[k] += per_step_collision;
         continue;
       }
-      const float c = map.CostAt(xc[k], yc[k]);
+      float c = map.CostAt(xc[k], yc[k]);
+      // At 3 m/s a step is 0.3 m, less than the lethal disc round a wall's tip is wide but enough to cut
+      // its edge between two states: the midpoint is checked for collision too (not charged).
+      if (t > 0 && map.CostAt(0.5f * (xc[k] + xc[k - rows]), 0.5f * (yc[k] + yc[k - rows])) >= kLethalCost) {
+        c = kLethalCost;
+      }
       if (c >= kLethalCost) {
         first_collision[k] = t;
         cost[k] += per_step_collision;
@@ -69,7 +96,7 @@ void AddObstacleCost(const Costmap& map, const CostWeights& w, double dt, const 
 
 void AddGoalCost(const GoalGeometry& g, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
                  const Eigen::ArrayXXf& y, const Eigen::ArrayXi& first_collision, int k0, int k1,
-                 Eigen::ArrayXf& cost, Eigen::ArrayXi& reached) {
+                 Eigen::ArrayXf& cost, Eigen::ArrayXi& reached, const Eigen::ArrayXi* arrival) {
   const int steps = static_cast<int>(x.cols());
   const Eigen::Index rows = x.rows();
   const float scale = static_cast<float>(w.goal_weight * dt);
@@ -82,8 +109,10 @@ void AddGoalCost(const GoalGeometry& g, const CostWeights& w, double dt, const E
   // rows inner keeps every access contiguous and the loop branch-free (vectorised).
   constexpr int kRows = 64;
   alignas(64) float px[kRows], py[kRows];
+  alignas(64) int last[kRows];
   for (int kb = k0; kb < k1; kb += kRows) {
     const int n = std::min(kRows, k1 - kb);
+    internal::LastCostedSteps(arrival, steps, kb, n, last);
     const int* tc = first_collision.data() + kb;
     float* c = cost.data() + kb;
     int* re = reached.data() + kb;
@@ -99,7 +128,7 @@ void AddGoalCost(const GoalGeometry& g, const CostWeights& w, double dt, const E
         py[i] = live ? y_now : y_old;
         const float d1 = std::sqrt((px[i] - g.g1x) * (px[i] - g.g1x) + (py[i] - g.g1y) * (py[i] - g.g1y));
         const float d2 = std::sqrt((px[i] - g.g2x) * (px[i] - g.g2x) + (py[i] - g.g2y) * (py[i] - g.g2y));
-        c[i] += scale * (beta * d1 + gamma * d2);
+        c[i] += static_cast<float>(t <= last[i]) * scale * (beta * d1 + gamma * d2);
         const float df2 = (px[i] - fx) * (px[i] - fx) + (py[i] - fy) * (py[i] - fy);
         re[i] |= static_cast<int>(t < tc[i]) & static_cast<int>(df2 <= tol2);  // & not &&: no branch
       }

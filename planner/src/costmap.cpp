@@ -10,6 +10,7 @@ namespace pace::planner {
 
 Status CostmapConfig::Validate(const std::string& prefix) const {
   PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".robot_radius_m", robot_radius_m));
+  PACE_RETURN_IF_ERROR(CheckInRange(prefix + ".lethal_margin_cells", lethal_margin_cells, 0.0, 10.0));
   PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".inflation_m", inflation_m));
   PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".cost_scaling", cost_scaling));
   PACE_RETURN_IF_ERROR(CheckInRange(prefix + ".max_inflation_cost", max_inflation_cost, 0.0, 0.999));
@@ -123,7 +124,7 @@ StatusOr<Costmap> Costmap::FromGrids(const OccupancyGrid& level1, const Occupanc
   map.costs_.resize(d2.size());
   // Conservative in both directions a cell lookup loses: the occupied square reaches res / sqrt(2) from
   // its centre, and the queried point may lie res / sqrt(2) from the centre of the cell it falls in.
-  const double lethal_distance = config.robot_radius_m + std::sqrt(2.0) * res;
+  const double lethal_distance = config.robot_radius_m + config.lethal_margin_cells * res;
   for (size_t i = 0; i < d2.size(); ++i) {
     const double d = std::sqrt(static_cast<double>(d2[i])) * res;  // inf stays inf
     double cost = 0.0;

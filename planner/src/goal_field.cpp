@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "pace/core/config.h"
+#include "internal/arrival.h"
 
 namespace pace::planner {
 
@@ -244,7 +245,7 @@ float GoalField::Lookup(const std::vector<float>& u, const std::vector<float>& v
 
 void AddGoalCost(const GoalField& field, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
                  const Eigen::ArrayXXf& y, const Eigen::ArrayXi& first_collision, int k0, int k1,
-                 Eigen::ArrayXf& cost, Eigen::ArrayXi& reached) {
+                 Eigen::ArrayXf& cost, Eigen::ArrayXi& reached, const Eigen::ArrayXi* arrival) {
   const int steps = static_cast<int>(x.cols());
   const Eigen::Index rows = x.rows();
   const float scale = static_cast<float>(w.goal_weight * dt);
@@ -255,8 +256,10 @@ void AddGoalCost(const GoalField& field, const CostWeights& w, double dt, const 
   // Same layout as the Euclidean term: row blocks, time outer, positions frozen after the collision.
   constexpr int kRows = 64;
   alignas(64) float px[kRows], py[kRows];
+  alignas(64) int last[kRows];
   for (int kb = k0; kb < k1; kb += kRows) {
     const int n = std::min(kRows, k1 - kb);
+    internal::LastCostedSteps(arrival, steps, kb, n, last);
     const int* tc = first_collision.data() + kb;
     float* c = cost.data() + kb;
     int* re = reached.data() + kb;
@@ -268,7 +271,9 @@ void AddGoalCost(const GoalField& field, const CostWeights& w, double dt, const 
         px[i] = live ? xc[i] : px[i];
         py[i] = live ? yc[i] : py[i];
       }
-      for (int i = 0; i < n; ++i) c[i] += scale * field.Distance(px[i], py[i]);
+      for (int i = 0; i < n; ++i) {
+        if (t <= last[i]) c[i] += scale * field.Distance(px[i], py[i]);
+      }
       for (int i = 0; i < n; ++i) {
         const float df2 = (px[i] - fx) * (px[i] - fx) + (py[i] - fy) * (py[i] - fy);
         re[i] |= static_cast<int>(t < tc[i]) & static_cast<int>(df2 <= tol2);

@@ -81,6 +81,7 @@ LogMppiPlanner::LogMppiPlanner(const PlannerConfig& config)
   weights_.setZero(k);
   first_collision_.setZero(k);
   reached_.setZero(k);
+  arrival_.setZero(k);
   u_v_.setZero(n);
   u_w_.setZero(n);
   smooth_v_.setZero(n);
@@ -130,12 +131,17 @@ void LogMppiPlanner::RolloutRows(int k0, int k1) {
   ClampBatch(config_.limits, state_.velocity, dt, k0, k1, v_, w_);
   RolloutBatch(state_.pose, dt, v_, w_, k0, k1, x_, y_, theta_);
   costs_.segment(k0, n).setZero();
-  AddObstacleCost(*costmap_, config_.cost, dt, x_, y_, k0, k1, costs_, first_collision_);
+  const Eigen::ArrayXi* arrival = nullptr;
+  if (goals_.final_goal) {
+    FindArrival(goals_, config_.cost, x_, y_, k0, k1, arrival_);
+    arrival = &arrival_;
+  }
+  AddObstacleCost(*costmap_, config_.cost, dt, x_, y_, k0, k1, costs_, first_collision_, arrival);
   if (config_.goal_metric == GoalMetric::kGeodesic) {
-    AddGoalCost(goal_field_, config_.cost, dt, x_, y_, first_collision_, k0, k1, costs_, reached_);
+    AddGoalCost(goal_field_, config_.cost, dt, x_, y_, first_collision_, k0, k1, costs_, reached_, arrival);
     AddTerminalCost(goal_field_, config_.cost, x_, y_, first_collision_, reached_, k0, k1, costs_);
   } else {
-    AddGoalCost(goals_, config_.cost, dt, x_, y_, first_collision_, k0, k1, costs_, reached_);
+    AddGoalCost(goals_, config_.cost, dt, x_, y_, first_collision_, k0, k1, costs_, reached_, arrival);
     AddTerminalCost(goals_, config_.cost, x_, y_, first_collision_, reached_, k0, k1, costs_);
   }
   AddControlCost(config_.cost, state_.velocity, v_, w_, k0, k1, costs_);

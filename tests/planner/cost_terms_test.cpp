@@ -8,14 +8,15 @@ namespace pace::planner {
 namespace {
 
 // 40 x 40 cells of 0.1 m: x, y in [-2, 2). One occupied cell (20, 0), centre (-1.95, 0.05); the square
-// x, y in [1, 2) unknown. Default costmap: radius 0.3, lethal within 0.35 m, band to 0.95 m, unknown 0.2.
+// x, y in [1, 2) unknown. LiDAR costmap: radius 0.3, lethal within 0.35 m (margin half a cell), band to
+// 0.95 m, unknown 0.2.
 Costmap TestMap() {
   OccupancyGrid g = OccupancyGrid::Filled(40, 40, 0.1f, kFree);
   g.Set(20, 0, kOccupied);
   for (int r = 30; r < 40; ++r) {
     for (int c = 30; c < 40; ++c) g.Set(r, c, kUnknown);
   }
-  return *Costmap::FromGrids(g, nullptr, CostmapConfig{});
+  return *Costmap::FromGrids(g, nullptr, LidarCostmap());
 }
 
 // Three rollouts of four steps (rows: rollouts, columns: steps).
@@ -130,6 +131,84 @@ TEST(CostTermsTest, GoalTermReachesTheFinalGoalG2) {
   // Row 0 on G1: D = 0.7 * 1 per step; row 1 on G2: D = 0.3 * 1. Three steps at 20 per metre.
   EXPECT_NEAR(cost[0], 3 * 20 * 0.7, 1e-4);
   EXPECT_NEAR(cost[1], 3 * 20 * 0.3, 1e-4);
+}
+
+TEST(CostTermsTest, ACollisionBetweenTwoStatesCounts) {
+  // Row 0 jumps over the occupied cell (-1.95, 0.05): (-1.95, -0.65) then (-1.95, 0.75), both 0.7 m from it
+  // (inflation band), but the midpoint (-1.95, 0.05) is the occupied cell itself: a collision at step 1.
+  // Row 1 makes the same 1.4 m jump 1 m further right, clear of the wall: no collision.
+  const Costmap map = TestMap();
+  Eigen::ArrayXXf x(2, 2), y(2, 2);
+  x.row(0) << -1.95f, -1.95f;
+  y.row(0) << -0.65f, 0.75f;
+  x.row(1) << -0.95f, -0.95f;
+  y.row(1) << -0.65f, 0.75f;
+  Eigen::ArrayXf cost = Eigen::ArrayXf::Zero(2);
+  Eigen::ArrayXi tc(2);
+  AddObstacleCost(map, CostWeights{}, 0.1, x, y, 0, 2, cost, tc);
+  EXPECT_EQ(tc[0], 1);
+  EXPECT_EQ(tc[1], 2);
+  EXPECT_NEAR(cost[0], 50 * 0.1 * 0.9 * std::exp(-5.0 * 0.35) + 1e7 / 2, 2.0);  // band at step 0, then the wall
+  EXPECT_FLOAT_EQ(cost[1], 0.0f);  // 1 m and more from the wall: beyond the band (0.35 + 0.6 m)
+}
+
+// Arrival (cost_terms.h): goal G1 = (-1.25, 0.05), 0.7 m right of the occupied cell (-1.95, 0.05).
+// Row 0 drives onto the goal at step 1 and on into the wall at step 2; row 1 passes through the goal and
+// leaves it again; row 2 stays 0.6 m short of it.
+struct ArrivalBatch {
+  Eigen::ArrayXXf x{3, 4}, y = Eigen::ArrayXXf::Constant(3, 4, 0.05f);
+  ArrivalBatch() {
+    x.row(0) << -0.65f, -1.25f, -1.95f, -1.95f;
+    x.row(1) << -0.65f, -1.25f, -0.65f, -0.05f;
+    x.row(2) << -0.65f, -0.65f, -0.65f, -0.65f;
+  }
+};
+
+TEST(CostTermsTest, ArrivalIsTheFirstStepWithinTheTolerance) {
+  const ArrivalBatch b;
+  const GoalGeometry g = MakeGoalGeometry({{-1.25, 0.05}, std::nullopt, true}, CostWeights{});
+  EXPECT_TRUE(g.final_goal);
+  Eigen::ArrayXi arrival(3);
+  FindArrival(g, CostWeights{}, b.x, b.y, 0, 3, arrival);
+  EXPECT_EQ(arrival[0], 1);
+  EXPECT_EQ(arrival[1], 1);
+  EXPECT_EQ(arrival[2], 4);  // never within 0.3 m: N
+}
+
+TEST(CostTermsTest, AfterArrivalNothingIsCharged) {
+  const Costmap map = TestMap();
+  const ArrivalBatch b;
+  const CostWeights w;  // obstacle 50 and goal 200 at dt 0.1: 5 per unit cost, 20 per metre, per step
+  const GoalGeometry g = MakeGoalGeometry({{-1.25, 0.05}, std::nullopt, true}, w);
+  Eigen::ArrayXi arrival(3), tc(3), reached(3);
+  FindArrival(g, w, b.x, b.y, 0, 3, arrival);
+
+  // Without arrival row 0 hits the wall at step 2; with it, it stopped at the goal at step 1. Its only
+  // obstacle cost is the goal cell's band cost, 0.7 m from the wall: 0.9 exp(-5 (0.7 - 0.35)).
+  Eigen::ArrayXf cost = Eigen::ArrayXf::Zero(3);
+  AddObstacleCost(map, w, 0.1, b.x, b.y, 0, 3, cost, tc);
+  EXPECT_EQ(tc[0], 2);
+  cost.setZero();
+  AddObstacleCost(map, w, 0.1, b.x, b.y, 0, 3, cost, tc, &arrival);
+  EXPECT_EQ(tc[0], 4);
+  const double band_at_goal = 0.9 * std::exp(-5.0 * 0.35);
+  EXPECT_NEAR(cost[0], 5.0 * band_at_goal, 1e-4);  // step 0 at 1.3 m costs 0
+  EXPECT_NEAR(cost[1], 5.0 * band_at_goal, 1e-4);  // step 2 back at 1.3 m is after arrival
+
+  // Goal term: D = 0.6, 0 and then nothing for rows 0 and 1; row 2 pays 0.6 m for all four steps.
+  cost.setZero();
+  AddGoalCost(g, w, 0.1, b.x, b.y, tc, 0, 3, cost, reached, &arrival);
+  EXPECT_NEAR(cost[0], 20.0 * 0.6, 1e-4);
+  EXPECT_NEAR(cost[1], 20.0 * 0.6, 1e-4);
+  EXPECT_NEAR(cost[2], 20.0 * 4 * 0.6, 1e-4);
+  EXPECT_EQ(reached[0], 1);
+  EXPECT_EQ(reached[1], 1);
+  EXPECT_EQ(reached[2], 0);
+  // Without arrival row 1 pays for leaving the goal again: 20 (0.6 + 0 + 0.6 + 1.2).
+  Eigen::ArrayXi no_collision = Eigen::ArrayXi::Constant(3, 4);
+  cost.setZero();
+  AddGoalCost(g, w, 0.1, b.x, b.y, no_collision, 0, 3, cost, reached);
+  EXPECT_NEAR(cost[1], 20.0 * 2.4, 1e-4);
 }
 
 TEST(CostTermsTest, ControlTermByHand) {

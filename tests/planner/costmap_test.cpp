@@ -31,9 +31,22 @@ TEST(CostmapTest, DistanceTransformWithoutSitesIsInfinite) {
   for (float d : d2) EXPECT_TRUE(std::isinf(d));
 }
 
+TEST(CostmapTest, LidarLethalDistanceIsRadiusPlusHalfACell) {
+  // 20 x 20 at 0.1 m, one occupied cell (10, 10). LiDAR margin 0.5 cells: L = 0.3 + 0.05 = 0.35 m.
+  OccupancyGrid g = FreeGrid(20, 20);
+  g.Set(10, 10, kOccupied);
+  auto map = Costmap::FromGrids(g, nullptr, LidarCostmap());
+  ASSERT_TRUE(map.ok()) << map.status().ToString();
+  EXPECT_EQ(map->CellCost(10, 13), kLethalCost);                               // d = 0.3
+  EXPECT_EQ(map->CellCost(12, 12), kLethalCost);                               // d = 0.2828
+  EXPECT_NEAR(map->CellCost(10, 14), 0.9 * std::exp(-5.0 * (0.4 - 0.35)), 1e-5);  // d = 0.4: band
+  EXPECT_EQ(map->CellCost(13, 11), kLethalCost);                               // d = 0.3162
+  EXPECT_NEAR(map->CellCost(13, 12), 0.9 * std::exp(-5.0 * (std::sqrt(0.13) - 0.35)), 1e-5);  // d = 0.3606
+}
+
 TEST(CostmapTest, InflationCostsByHand) {
-  // 20 x 20 at 0.1 m, one occupied cell (10, 10). Defaults: radius 0.3 -> lethal distance
-  // L = 0.3 + sqrt(2) * 0.1 = 0.441421 m; band 0.9 exp(-5 (d - L)) while d - L < 0.6 (d < 1.041421).
+  // 20 x 20 at 0.1 m, one occupied cell (10, 10). Defaults (worst-case margin sqrt(2) cells): radius 0.3 ->
+  // lethal distance L = 0.3 + sqrt(2) * 0.1 = 0.441421 m; band 0.9 exp(-5 (d - L)) while d - L < 0.6.
   OccupancyGrid g = FreeGrid(20, 20);
   g.Set(10, 10, kOccupied);
   const CostmapConfig cfg;

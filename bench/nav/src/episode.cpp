@@ -150,6 +150,7 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
     // Once the goal itself is G1 it is observed: every case drives to it directly.
     const bool goal_observed = oracle->g1_s >= path.length() - 1e-6;
     if (uses_l2 && g2_world && !goal_observed) goals.g2 = pose.ToLocal(*g2_world);
+    goals.final_goal = goal_observed;  // the robot parks at its goal (cost_terms.h, "Arrival")
 
     res.last_pose = pose;
     res.last_g1_world = oracle->g1_world;

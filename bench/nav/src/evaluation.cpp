@@ -272,7 +272,7 @@ nlohmann::json SettingsJson(const EvalConfig& c) {
                   {"time_limit_factor", e.time_limit_factor},     {"time_limit_margin_s", e.time_limit_margin_s},
                   {"control_period_s", e.control_period_s},       {"substeps", e.substeps},
                   {"level2_period_steps", e.level2_period_steps}, {"num_rollouts", e.num_rollouts},
-                  {"max_yaw_rate_rps", e.max_yaw_rate_rps},
+                  {"max_yaw_rate_rps", e.max_yaw_rate_rps},       {"lethal_margin_cells", e.costmap.lethal_margin_cells},
                   {"goal_metric", e.goal_metric == planner::GoalMetric::kGeodesic ? "geodesic" : "euclidean"}};
   return j;
 }

@@ -24,7 +24,7 @@ namespace pace::client {
 
 struct LocalControllerConfig {
   planner::PlannerConfig planner;  // Log-MPPI settings (paper defaults)
-  planner::CostmapConfig costmap;  // inflation, unknown / outside costs
+  planner::CostmapConfig costmap = planner::LidarCostmap();  // half-cell lethal margin (Level-1 is LiDAR)
 
   Status Validate() const;
 };

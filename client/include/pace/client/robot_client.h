@@ -36,6 +36,7 @@ namespace pace::client {
 struct RobotObservation {
   OccupancyGrid level1;               // robot frame at `pose`
   Eigen::Vector2d g1{0.0, 0.0};       // Level-1 subgoal, robot frame
+  bool g1_is_goal = false;            // G1 is the mission's goal itself: the robot parks there, no G2
   Pose2D pose;                        // odometry frame
   Twist2D velocity;                   // robot frame
   double odometry_m = 0.0;            // cumulative distance travelled

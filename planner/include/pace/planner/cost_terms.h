@@ -27,6 +27,13 @@
 // drawn to G2, while the beta share bends the approach through G1's observed free space instead of
 // straight at a forecast that may be wrong. "Reached" means within goal_tolerance_m of G2 (or G1 alone).
 //
+// Arrival (Subgoals::final_goal): a robot parks at its mission goal, so a rollout is over at its arrival
+// step ta, the first step within goal_tolerance_m of the final goal: the obstacle and goal terms charge
+// steps t <= ta only, and a wall beyond the goal is never hit. Without this, every rollout pays the goal
+// term for all N steps; a forward-only robot cannot hold still at the goal, so the cheapest rollouts
+// circle near it, and in the narrow tip of a room (where the farthest point of a polygon lies) MPPI
+// settles on an orbit outside the tolerance instead of driving in.
+//
 //   pace::planner::GoalGeometry goals = pace::planner::MakeGoalGeometry(subgoals, weights);
 //   costs.setZero();
 //   pace::planner::AddObstacleCost(map, weights, dt, x, y, 0, K, costs, first_collision);
@@ -50,6 +57,9 @@ namespace pace::planner {
 struct Subgoals {
   Eigen::Vector2d g1{0.0, 0.0};           // Level-1 subgoal (mission / oracle), always present
   std::optional<Eigen::Vector2d> g2;      // Level-2 subgoal (forecast), when the forecaster gave one
+  // The final goal (G2 when given, else G1) is where the mission ends, not a point on the way: a rollout
+  // that comes within goal_tolerance_m of it stops there (see "Arrival" above).
+  bool final_goal = false;
 };
 
 struct CostWeights {
@@ -70,6 +80,7 @@ struct GoalGeometry {
   float g1x = 0.0f, g1y = 0.0f;
   float g2x = 0.0f, g2y = 0.0f;
   bool has_g2 = false;
+  bool final_goal = false;  // Subgoals::final_goal
   float beta = 0.0f;  // share of |p - G1| when has_g2
   float final_x() const { return has_g2 ? g2x : g1x; }
   float final_y() const { return has_g2 ? g2y : g1y; }
@@ -79,16 +90,21 @@ GoalGeometry MakeGoalGeometry(const Subgoals& goals, const CostWeights& weights)
 // D(p) of the header comment, scalar form (the batch loops inline the same expression).
 float GoalDistance(const GoalGeometry& g, float x, float y);
 
-// Adds the obstacle/collision term; writes first_collision[k] (tc, N when collision-free).
+// Writes arrival[k]: the first step within goal_tolerance_m of the final goal, N when none.
+void FindArrival(const GoalGeometry& g, const CostWeights& w, const Eigen::ArrayXXf& x,
+                 const Eigen::ArrayXXf& y, int k0, int k1, Eigen::ArrayXi& arrival);
+
+// Adds the obstacle/collision term; writes first_collision[k] (tc, N when collision-free). With arrival,
+// steps after arrival[k] cost nothing and cannot collide.
 void AddObstacleCost(const Costmap& map, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
                      const Eigen::ArrayXXf& y, int k0, int k1, Eigen::ArrayXf& cost,
-                     Eigen::ArrayXi& first_collision);
+                     Eigen::ArrayXi& first_collision, const Eigen::ArrayXi* arrival = nullptr);
 
 // Adds the goal term; reads first_collision, writes reached[k] (1 when some step before tc was within
-// the tolerance of the final goal, else 0).
+// the tolerance of the final goal, else 0). With arrival, steps after arrival[k] add nothing.
 void AddGoalCost(const GoalGeometry& g, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
                  const Eigen::ArrayXXf& y, const Eigen::ArrayXi& first_collision, int k0, int k1,
-                 Eigen::ArrayXf& cost, Eigen::ArrayXi& reached);
+                 Eigen::ArrayXf& cost, Eigen::ArrayXi& reached, const Eigen::ArrayXi* arrival = nullptr);
 
 // Adds the terminal term for rows with first_collision == N and reached == 0.
 void AddTerminalCost(const GoalGeometry& g, const CostWeights& w, const Eigen::ArrayXXf& x,

@@ -3,10 +3,17 @@
 // Built from the Level-1 grid alone, or from Level-1 merged with a Level-2 forecast (same raster). The
 // merge keeps every cell Level-1 knows (it is observed) and takes Level-2's class where Level-1 says
 // unknown (REFERENCE section 1: L2 contains L1). Costs per cell, in [0, 1]:
-//   * lethal (1.0): a robot centre anywhere in the cell could put its disc on an occupied cell. With d the
-//     distance between the cell's centre and the nearest occupied cell's centre: d < robot_radius +
-//     sqrt(2) * resolution, i.e. the radius plus res / sqrt(2) for the occupied square's extent plus
-//     res / sqrt(2) for where in its own cell the queried point lies (0.441 m for 0.3 m at 0.1 m/cell).
+//   * lethal (1.0): with d the distance between the cell's centre and the nearest occupied cell's centre,
+//     d < robot_radius + lethal_margin_cells * resolution. The default margin is the worst case of a cell
+//     lookup, sqrt(2) cells: res / sqrt(2) for the occupied square's extent plus res / sqrt(2) for where
+//     in its own cell the queried point lies (0.441 m for 0.3 m at 0.1 m/cell); safe when occupied cells
+//     are solid squares. Maps built from LiDAR hits (Level-1, Level-2) mark a cell occupied where a wall
+//     surface crosses it, and there the worst case closes passages the robot fits through: worlds keep
+//     0.5 m of clearance (1 m passages) and a rasterised wall moves up to a cell inwards, so a 1 m passage
+//     can be lethal from wall to wall; Level-1-only runs timed out in such passages and in the narrow
+//     tips where goals lie (planner/README.md, "Costmap"). The robot client and the navigation
+//     evaluation therefore use kLidarLethalMarginCells, half a cell (0.35 m). Nav2's inflation layer uses
+//     no margin at all (lethal within the inscribed radius of occupied cell centres).
 //   * inflation band: for d beyond that, max_inflation_cost * exp(-cost_scaling * (d - lethal distance))
 //     while d - lethal distance < inflation_m, else 0 (the Nav2 inflation-layer shape).
 //   * unknown cells cost max(unknown_cost, inflation); points outside the grid cost outside_cost.
@@ -29,9 +36,14 @@
 namespace pace::planner {
 
 inline constexpr float kLethalCost = 1.0f;
+// Lethal margins beyond the robot radius, in cells (see the header comment).
+inline constexpr double kWorstCaseLethalMarginCells = 1.4142135623730951;  // occupied cells are solid squares
+inline constexpr double kLidarLethalMarginCells = 0.5;  // occupied cells mark a surface point (Level-1 / Level-2)
 
 struct CostmapConfig {
   double robot_radius_m = 0.3;     // disc footprint radius; the map is inflated by it
+  // Lethal distance = robot_radius_m + lethal_margin_cells * resolution (see the header comment).
+  double lethal_margin_cells = kWorstCaseLethalMarginCells;
   double inflation_m = 0.6;        // width of the decaying band beyond the lethal distance
   double cost_scaling = 5.0;       // decay rate of the band, 1/m
   double max_inflation_cost = 0.9; // band cost at the lethal boundary; must stay < 1 (not lethal)
@@ -45,6 +57,13 @@ struct CostmapConfig {
 
   Status Validate(const std::string& prefix = "costmap") const;
 };
+
+// The settings for maps built from LiDAR hits: the defaults with kLidarLethalMarginCells.
+inline CostmapConfig LidarCostmap() {
+  CostmapConfig c;
+  c.lethal_margin_cells = kLidarLethalMarginCells;
+  return c;
+}
 
 class Costmap {
  public:

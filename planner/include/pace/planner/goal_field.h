@@ -131,7 +131,7 @@ class GoalField {
 // same goals). "Reached" stays the Euclidean test |p - final goal| <= goal_tolerance_m.
 void AddGoalCost(const GoalField& field, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
                  const Eigen::ArrayXXf& y, const Eigen::ArrayXi& first_collision, int k0, int k1,
-                 Eigen::ArrayXf& cost, Eigen::ArrayXi& reached);
+                 Eigen::ArrayXf& cost, Eigen::ArrayXi& reached, const Eigen::ArrayXi* arrival = nullptr);
 void AddTerminalCost(const GoalField& field, const CostWeights& w, const Eigen::ArrayXXf& x,
                      const Eigen::ArrayXXf& y, const Eigen::ArrayXi& first_collision,
                      const Eigen::ArrayXi& reached, int k0, int k1, Eigen::ArrayXf& cost);

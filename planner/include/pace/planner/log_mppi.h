@@ -139,7 +139,7 @@ class LogMppiPlanner {
   // Batch buffers, rollouts x steps, allocated once in the constructor.
   Eigen::ArrayXXf v_, w_, x_, y_, theta_;
   Eigen::ArrayXf costs_, weights_;
-  Eigen::ArrayXi first_collision_, reached_;
+  Eigen::ArrayXi first_collision_, reached_, arrival_;
   Eigen::ArrayXf u_v_, u_w_, smooth_v_, smooth_w_;
 };
 

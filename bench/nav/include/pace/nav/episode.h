@@ -90,7 +90,7 @@ struct EpisodeConfig {
   sim::LidarConfig lidar;              // 1440 beams, 12 m, 240 x 240 at 0.1 m
   sim::Level2Config level2;            // frontier spacing 0.5 m
   sim::OracleConfig oracle;            // turn detection, G1 / G2 walk
-  planner::CostmapConfig costmap;      // inflation, unknown and outside cost 0.2
+  planner::CostmapConfig costmap = planner::LidarCostmap();  // half-cell lethal margin; inflation, unknown and outside 0.2
 
   Status Validate() const;
   double TimeLimit(double path_length_m) const {
