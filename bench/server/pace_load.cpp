@@ -2,6 +2,7 @@
 //
 //   pace-load --target 127.0.0.1:50051 --callers 16 --rate 0 --seconds 10
 //   pace-load --target ... --callers 1 --seconds 10 --baseline-model models/weights/compact
+//   pace-load --target ... --robots 8 --robot-rate 5 --seconds 20      (Fleet mode: fleet_load.h)
 //
 // N callers, each on its own connection (like N robots), send Forecast requests for T seconds: at R
 // requests/s in total (spread evenly over the callers), or back to back with --rate 0. Prints throughput,
@@ -25,25 +26,15 @@
 #include "pace/models/runtime.h"
 #include "pace/proto/convert.h"
 #include "pace/v1/forecaster.grpc.pb.h"
+#include "fleet_load.h"
+#include "load_common.h"
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-pace::OccupancyGrid SyntheticLevel1(int seed) {
-  // A corridor with a side opening, shifted per caller so requests differ.
-  pace::OccupancyGrid g = pace::OccupancyGrid::Filled(240, 240, 0.1f, pace::kUnknown);
-  std::mt19937 rng(seed);
-  const int len = 40 + static_cast<int>(rng() % 40);
-  for (int r = 112; r < 128; ++r) {
-    for (int c = 100; c < 120 + len; ++c) g.Set(r, c, pace::kFree);
-  }
-  for (int c = 100; c < 120 + len; ++c) {
-    g.Set(111, c, pace::kOccupied);
-    g.Set(128, c, pace::kOccupied);
-  }
-  return g;
-}
+using pace::load::Percentile;
+using pace::load::SyntheticLevel1;
 
 pace::v1::ForecastRequest MakeRequest(int seed) {
   pace::v1::ForecastRequest req;
@@ -53,13 +44,6 @@ pace::v1::ForecastRequest MakeRequest(int seed) {
   in->set_severity(1 + seed % 6);
   in->set_distance(pace::v1::DISTANCE_BIN_MEDIUM);
   return req;
-}
-
-double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const size_t i = std::min(v.size() - 1, static_cast<size_t>(p / 100.0 * (v.size() - 1) + 0.5));
-  return v[i];
 }
 
 }  // namespace
@@ -83,7 +67,21 @@ int main(int argc, char** argv) {
   app.add_option("--baseline-model", baseline_model, "model dir: also time the runtime in-process at batch 1");
   app.add_option("--baseline-runs", baseline_runs, "in-process runs for the baseline")->capture_default_str();
   app.add_option("--label", label, "a name for this run's row");
+  pace::load::FleetLoadOptions fleet;
+  app.add_option("--robots", fleet.robots,
+                 "Fleet mode: this many robots, each streaming observations over Fleet.Connect")
+      ->check(CLI::Range(1, 1024));
+  app.add_option("--robot-rate", fleet.rate_hz, "Fleet mode: observations per second per robot")
+      ->check(CLI::Range(0.1, 1000.0))
+      ->capture_default_str();
+  app.add_option("--auth-file", fleet.auth_file, "Fleet mode: the server's auth JSON (robot ids and tokens)");
   CLI11_PARSE(app, argc, argv);
+  if (app.count("--robots") > 0) {
+    fleet.target = target;
+    fleet.seconds = seconds;
+    fleet.label = label;
+    return pace::load::RunFleetLoad(fleet);
+  }
 
   double baseline_median = 0.0;
   if (!baseline_model.empty()) {

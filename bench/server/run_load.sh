@@ -3,7 +3,9 @@
 #   1. gRPC overhead: one caller back to back, against the in-process runtime at batch 1 (same run);
 #   2. 16 concurrent callers: one inference worker of 2 threads at max batch 4 and at max batch 1 (the
 #      batch-size-1 reference), and the defaults (2 workers of 1 thread, max batch 2), back to back and at 60/s;
-#   3. overload: 128 callers against a queue of 8, which must answer RESOURCE_EXHAUSTED fast.
+#   3. overload: 128 callers against a queue of 8, which must answer RESOURCE_EXHAUSTED fast;
+#   4. Fleet: 8 robots streaming observations at 5 Hz each over Fleet.Connect against the defaults, the
+#      forecast age per robot (issue target: p99 under 300 ms for every robot).
 # Usage: bench/server/run_load.sh [BUILD_DIR] [MODEL_DIR] [SECONDS]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -50,4 +52,8 @@ echo "== 3. overload: 128 callers, queue capacity 8 =="
 start_server 2 8
 "$bin/pace-load" --target "127.0.0.1:$port" --callers 128 --seconds "$secs" --label "128 callers, queue 8"
 grep -o "VmHWM.*" /proc/$server_pid/status || true
+stop_server
+echo "== 4. Fleet: 8 robots at 5 Hz, the defaults =="
+start_server 2 64
+"$bin/pace-load" --target "127.0.0.1:$port" --robots 8 --robot-rate 5 --seconds "$secs" --label "8 robots at 5 Hz, 2x1, batch<=2"
 stop_server

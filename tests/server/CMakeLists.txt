@@ -17,6 +17,12 @@ if(PACE_BUILD_MODELS)
                    --server $<TARGET_FILE:pace-server> --model ${CMAKE_BINARY_DIR}/test_model/model
                    --proto-dir ${CMAKE_SOURCE_DIR}/proto --work ${CMAKE_CURRENT_BINARY_DIR}/python_client)
   set_tests_properties(python.grpc_client_smoke PROPERTIES FIXTURES_REQUIRED test_model TIMEOUT 180)
+
+  # pace-load's two modes (Forecaster callers, Fleet robots) against a real pace-server.
+  add_test(NAME bench.pace_load_smoke
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pace_load_smoke.sh $<TARGET_FILE:pace-server> $<TARGET_FILE:pace-load>
+                   ${CMAKE_BINARY_DIR}/test_model/model ${CMAKE_CURRENT_BINARY_DIR}/pace_load_smoke)
+  set_tests_properties(bench.pace_load_smoke PROPERTIES FIXTURES_REQUIRED test_model TIMEOUT 120)
 endif()
 
 # Fleet (server/README.md, "Fleet").

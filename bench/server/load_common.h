@@ -1,0 +1,35 @@
+// Shared by pace-load's modes: the synthetic Level-1 inputs and the percentile of a sample.
+#pragma once
+
+#include <algorithm>
+#include <random>
+#include <vector>
+
+#include "pace/core/grid.h"
+
+namespace pace::load {
+
+// A corridor with a side opening, its length varied by `seed` so callers' inputs differ.
+inline OccupancyGrid SyntheticLevel1(int seed) {
+  OccupancyGrid g = OccupancyGrid::Filled(240, 240, 0.1f, kUnknown);
+  std::mt19937 rng(static_cast<unsigned>(seed));
+  const int len = 40 + static_cast<int>(rng() % 40);
+  for (int r = 112; r < 128; ++r) {
+    for (int c = 100; c < 120 + len; ++c) g.Set(r, c, kFree);
+  }
+  for (int c = 100; c < 120 + len; ++c) {
+    g.Set(111, c, kOccupied);
+    g.Set(128, c, kOccupied);
+  }
+  return g;
+}
+
+// Nearest-rank percentile p in [0, 100]; 0 for an empty sample.
+inline double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(p / 100.0 * (v.size() - 1) + 0.5));
+  return v[i];
+}
+
+}  // namespace pace::load
