@@ -243,6 +243,19 @@ float GoalField::Lookup(const std::vector<float>& u, const std::vector<float>& v
   return (w00 * u[i00] + w01 * u[i01] + w10 * u[i10] + w11 * u[i11]) / sum + outside;
 }
 
+bool GoalField::Reaches(int goal, float x, float y) const {
+  if (!seeded_[goal] || cw_ == 0) return false;
+  const float fc = std::floor((x - x0_) / cell_m_), fr = std::floor((y - y0_) / cell_m_);
+  if (!(fc >= -1.0f && fr >= -1.0f && fc <= static_cast<float>(cw_) && fr <= static_cast<float>(ch_))) return false;
+  const int c = static_cast<int>(fc), r = static_cast<int>(fr);
+  for (int rr = std::max(r - 1, 0); rr <= std::min(r + 1, ch_ - 1); ++rr) {
+    for (int cc = std::max(c - 1, 0); cc <= std::min(c + 1, cw_ - 1); ++cc) {
+      if (valid_[goal][static_cast<size_t>(rr) * cw_ + cc] > 0.0f) return true;
+    }
+  }
+  return false;
+}
+
 void AddGoalCost(const GoalField& field, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
                  const Eigen::ArrayXXf& y, const Eigen::ArrayXi& first_collision, int k0, int k1,
                  Eigen::ArrayXf& cost, Eigen::ArrayXi& reached, const Eigen::ArrayXi* arrival) {

@@ -186,6 +186,12 @@ std::string Vec(double x, double y) {
 }
 }  // namespace
 
+bool LogMppiPlanner::G2OnTheWay(const Pose2D& pose) const {
+  const float rx = static_cast<float>(pose.x), ry = static_cast<float>(pose.y);
+  if (!goal_field_.Reaches(1, rx, ry) || !goal_field_.Reaches(1, goals_.g1x, goals_.g1y)) return false;
+  return goal_field_.Value(1, goals_.g1x, goals_.g1y) < goal_field_.Value(1, rx, ry);
+}
+
 Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, const Subgoals& goals,
                             PlanResult* result) {
   if (result == nullptr) return InvalidArgumentError("planner: result must not be null");
@@ -217,8 +223,16 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
     cold_ = false;
   }
   goals_ = MakeGoalGeometry(goals, config_.cost);
+  result->g2_used = goals_.has_g2;
   // The goals and the map change every call; one field serves all iterations of this call.
-  if (config_.goal_metric == GoalMetric::kGeodesic) goal_field_.Compute(costmap, goals_);
+  if (config_.goal_metric == GoalMetric::kGeodesic) {
+    goal_field_.Compute(costmap, goals_);
+    if (goals_.has_g2 && config_.check_g2 && !G2OnTheWay(state.pose)) {
+      goals_ = MakeGoalGeometry({goals.g1, std::nullopt, goals.final_goal}, config_.cost);
+      goal_field_.Compute(costmap, goals_);
+      result->g2_used = false;
+    }
+  }
   for (int i = 0; i < config_.iterations_per_plan; ++i) Iterate();
 
   const int n = config_.horizon_steps;

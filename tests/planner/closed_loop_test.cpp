@@ -104,8 +104,11 @@ TEST(ClosedLoopTest, TakesTheCornerWithALevel2Subgoal) {
   const OccupancyGrid world = World([](double x, double y) {
     return (x > -11.0 && x < 7.0 && std::fabs(y) < 1.0) || (x > 5.0 && x < 7.0 && y > -1.0 && y < 11.0);
   });
-  const DriveResult run = Drive(world, PlannerConfig{}, {-9.0, 0.0, 0.0}, {2.0, 0.0},
-                        {{5.5, 0.0}, Eigen::Vector2d(6.0, 9.0)}, 25.0);
+  // G1 stays fixed here, and once the robot has turned it lies behind: the G2 check, made for a G1 given
+  // anew every period, would drop G2 (PlannerConfig::check_g2).
+  PlannerConfig cfg;
+  cfg.check_g2 = false;
+  const DriveResult run = Drive(world, cfg, {-9.0, 0.0, 0.0}, {2.0, 0.0}, {{5.5, 0.0}, Eigen::Vector2d(6.0, 9.0)}, 25.0);
   EXPECT_FALSE(run.result.collided);
   EXPECT_TRUE(run.result.reached);
 }

@@ -204,5 +204,38 @@ TEST(LogMppiTest, ResetForgetsTheWarmStart) {
   EXPECT_EQ(first.command.omega, again.command.omega);
 }
 
+TEST(LogMppiTest, G2CheckKeepsAG2BeyondG1AndDropsOneBehindOrWalledOff) {
+  // Free 24 m map with a closed box of wall round (-6, 6) (cells x in [-7, -5], y in [5, 7]); robot at the
+  // origin, G1 = (4, 0). Geodesic distances are straight lines in free space:
+  //   G2 = (8, 0): |G1 - G2| = 4 < |robot - G2| = 8, G1 lies on the way: kept;
+  //   G2 = (-3, 0): |G1 - G2| = 7 > 3, behind the robot: dropped;
+  //   G2 = (-6, 6), inside the box: its front reaches neither the robot nor G1: dropped.
+  OccupancyGrid g = OccupancyGrid::Filled(240, 240, 0.1f, kFree);
+  for (int r = 170; r < 190; ++r) {
+    for (int c = 50; c < 70; ++c) {
+      if (r == 170 || r == 189 || c == 50 || c == 69) g.Set(r, c, kOccupied);
+    }
+  }
+  const Costmap map = *Costmap::FromGrids(g, nullptr, CostmapConfig{});
+  auto p = LogMppiPlanner::Create(PlannerConfig{});
+  ASSERT_TRUE(p.ok());
+  PlanResult r;
+  ASSERT_TRUE((*p)->Plan({}, map, {{4.0, 0.0}, Eigen::Vector2d(8.0, 0.0)}, &r).ok());
+  EXPECT_TRUE(r.g2_used);
+  ASSERT_TRUE((*p)->Plan({}, map, {{4.0, 0.0}, Eigen::Vector2d(-3.0, 0.0)}, &r).ok());
+  EXPECT_FALSE(r.g2_used);
+  ASSERT_TRUE((*p)->Plan({}, map, {{4.0, 0.0}, Eigen::Vector2d(-6.0, 6.0)}, &r).ok());
+  EXPECT_FALSE(r.g2_used);
+  ASSERT_TRUE((*p)->Plan({}, map, {{4.0, 0.0}, std::nullopt}, &r).ok());
+  EXPECT_FALSE(r.g2_used);  // none given
+  // With the check off, any G2 is used.
+  PlannerConfig off;
+  off.check_g2 = false;
+  auto q = LogMppiPlanner::Create(off);
+  ASSERT_TRUE(q.ok());
+  ASSERT_TRUE((*q)->Plan({}, map, {{4.0, 0.0}, Eigen::Vector2d(-3.0, 0.0)}, &r).ok());
+  EXPECT_TRUE(r.g2_used);
+}
+
 }  // namespace
 }  // namespace pace::planner

@@ -84,6 +84,10 @@ class GoalField {
   // u(p) for goal 0 (G1) or 1 (G2) alone.
   float Value(int goal, float x, float y) const { return Lookup(u_[goal], valid_[goal], x, y, goal); }
 
+  // True when the front of goal 0 / 1 reached the coarse cell of (x, y) or one of its eight neighbours
+  // (so Value() there is geodesic, not the Euclidean fallback).
+  bool Reaches(int goal, float x, float y) const;
+
   // The coarse raster, for tests and pictures.
   int width() const { return cw_; }
   int height() const { return ch_; }

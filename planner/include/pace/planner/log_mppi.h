@@ -71,6 +71,12 @@ struct PlannerConfig {
   // corner (planner/README.md, "Goal metric").
   GoalMetric goal_metric = GoalMetric::kGeodesic;
   GoalFieldConfig goal_field;   // raster and speed factor of the geodesic field
+  // Geodesic metric only: use G2 only when it is consistent with G1 (planner/README.md, "G2 check"): the
+  // field of G2 reaches the robot and G1, and G1 is closer to G2 than the robot is (G1 lies on the way).
+  // Otherwise plan on G1 alone; PlanResult::g2_used says which. It assumes G1 is given anew as the robot
+  // advances (the farthest observed point of the way, as the oracle and the robot client give it): a fixed
+  // G1 that the robot has passed fails the check, so disable it for fixed goals.
+  bool check_g2 = true;
 
   Status Validate() const;
 };
@@ -89,6 +95,7 @@ struct PlanResult {
   int collision_free_rollouts = 0; // sampled rollouts without a lethal cell, of K
   double effective_samples = 0.0;  // 1 / sum w_k^2: how many rollouts the update really averaged
   int trajectory_collision_step = -1;  // first step of `trajectory` on a lethal cell, -1 when none
+  bool g2_used = false;                // a G2 was given and passed the check (PlannerConfig::check_g2)
 };
 
 // w_k = exp(-(S_k - min S) / lambda), normalised to sum 1, in place; returns min S. Non-finite costs get
@@ -122,6 +129,8 @@ class LogMppiPlanner {
   static void RolloutTask(void* ctx, int task);
   void RolloutRows(int k0, int k1);
   void Iterate();
+  // PlannerConfig::check_g2 on the field just computed with G1 and G2.
+  bool G2OnTheWay(const Pose2D& pose) const;
 
   PlannerConfig config_;
   NormalLogNormalNoise noise_;
