@@ -106,6 +106,24 @@ StatusOr<Costmap> Costmap::FromGrids(const OccupancyGrid& level1, const Occupanc
   }
   const int w = static_cast<int>(merged.width());
   const int h = static_cast<int>(merged.height());
+  if (config.extend_observed_obstacles && level2 != nullptr) {
+    const std::vector<int8_t>& l1 = level1.cells();
+    std::vector<int8_t>& cells = merged.mutable_cells();
+    for (int r = 0; r < h; ++r) {
+      for (int c = 0; c < w; ++c) {
+        const size_t i = static_cast<size_t>(r) * w + c;
+        if (l1[i] != kUnknown) continue;
+        bool touches = false;
+        for (int dr = -1; dr <= 1 && !touches; ++dr) {
+          for (int dc = -1; dc <= 1 && !touches; ++dc) {
+            const int rr = r + dr, cc = c + dc;
+            touches = rr >= 0 && rr < h && cc >= 0 && cc < w && l1[static_cast<size_t>(rr) * w + cc] == kOccupied;
+          }
+        }
+        if (touches) cells[i] = kOccupied;
+      }
+    }
+  }
   const double res = merged.resolution_m();
   std::vector<unsigned char> occupied(merged.cells().size());
   for (size_t i = 0; i < occupied.size(); ++i) occupied[i] = merged.cells()[i] == kOccupied;

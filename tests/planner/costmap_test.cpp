@@ -64,6 +64,38 @@ TEST(CostmapTest, InflationCostsByHand) {
   EXPECT_EQ(map->CellCost(0, 3), 0.0f);  // d = sqrt(1 + 0.49) = 1.22
 }
 
+TEST(CostmapTest, ALevel2MayNotOpenTheUnseenSideOfAnObservedWall) {
+  // Level-1: free, one occupied cell (10, 10) and the 3 x 3 block round it unknown except that cell
+  // (its far side, unseen). Level-2 says free everywhere. With extend_observed_obstacles the eight unknown
+  // neighbours become occupied; (10, 12), two cells away and unknown in Level-1, takes Level-2's free.
+  OccupancyGrid l1 = FreeGrid(20, 20);
+  for (int r = 9; r <= 11; ++r) {
+    for (int c = 9; c <= 11; ++c) l1.Set(r, c, kUnknown);
+  }
+  l1.Set(10, 10, kOccupied);
+  l1.Set(10, 12, kUnknown);
+  const OccupancyGrid l2 = FreeGrid(20, 20);
+  CostmapConfig cfg = LidarCostmap();
+  ASSERT_TRUE(cfg.extend_observed_obstacles);
+  auto map = Costmap::FromGrids(l1, &l2, cfg);
+  ASSERT_TRUE(map.ok()) << map.status().ToString();
+  for (int r = 9; r <= 11; ++r) {
+    for (int c = 9; c <= 11; ++c) EXPECT_EQ(map->merged().At(r, c), kOccupied) << r << "," << c;
+  }
+  EXPECT_EQ(map->merged().At(10, 12), kFree);
+  EXPECT_EQ(map->merged().At(8, 10), kFree);  // observed free stays free
+  // The lethal disc now starts from the 3 x 3 block: (10, 15) is 0.4 m from (10, 11), 0.5 m from (10, 10).
+  EXPECT_NEAR(map->CellCost(10, 15), 0.9 * std::exp(-5.0 * (0.4 - 0.35)), 1e-5);
+  // Without a Level-2 nothing is extended (the unknown cells stay unknown).
+  auto alone = Costmap::FromGrids(l1, nullptr, cfg);
+  ASSERT_TRUE(alone.ok());
+  EXPECT_EQ(alone->merged().At(9, 9), kUnknown);
+  // Off (the default): Level-2's free fills the unseen side.
+  auto off = Costmap::FromGrids(l1, &l2, CostmapConfig{});
+  ASSERT_TRUE(off.ok());
+  EXPECT_EQ(off->merged().At(9, 9), kFree);
+}
+
 TEST(CostmapTest, UnknownAndOutsideCosts) {
   OccupancyGrid g = FreeGrid(20, 20);
   g.Set(2, 2, kUnknown);

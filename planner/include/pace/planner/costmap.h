@@ -17,6 +17,14 @@
 //   * inflation band: for d beyond that, max_inflation_cost * exp(-cost_scaling * (d - lethal distance))
 //     while d - lethal distance < inflation_m, else 0 (the Nav2 inflation-layer shape).
 //   * unknown cells cost max(unknown_cost, inflation); points outside the grid cost outside_cost.
+//   * extend_observed_obstacles (LidarCostmap): when a Level-2 is merged, a cell Level-1 left unknown that
+//     touches a cell Level-1 saw occupied is occupied, whatever Level-2 says there: a forecast may not
+//     open the unseen side of an observed wall. Why: a LiDAR sees a thin wall's near face and tip but not
+//     its far face; a forecast that paints the far face free lets the planner cut round the tip closer
+//     than the real wall allows, and at 3 m/s it hits it. Measured with predicted maps (5 episodes per
+//     link diameter 4-7 at 3 m/s): collisions 4 -> 3 of 20 with the ground-truth subgoal (c), success
+//     14 -> 18 of 20 with the predicted subgoal (e); without a Level-2 nothing changes (it closed
+//     passages for Level-1-only runs, 20 -> 15 of 20, so it is not applied there).
 // Because the map is inflated by the radius, testing the robot's centre is the disc-footprint test.
 //
 //   pace::planner::CostmapConfig cfg;                        // radius 0.3 m
@@ -54,14 +62,19 @@ struct CostmapConfig {
   // A 10 s horizon at 3 m/s reaches 30 m, past the 12 m map: outside the grid nothing is known, so it
   // costs what an unknown cell costs by default.
   double outside_cost = 0.2;
+  // With a Level-2: cells Level-1 did not observe that touch (8-neighbourhood) a cell Level-1 saw occupied
+  // count as occupied, whatever Level-2 says. See the header comment.
+  bool extend_observed_obstacles = false;
 
   Status Validate(const std::string& prefix = "costmap") const;
 };
 
-// The settings for maps built from LiDAR hits: the defaults with kLidarLethalMarginCells.
+// The settings for maps built from LiDAR hits: the defaults with kLidarLethalMarginCells and
+// extend_observed_obstacles.
 inline CostmapConfig LidarCostmap() {
   CostmapConfig c;
   c.lethal_margin_cells = kLidarLethalMarginCells;
+  c.extend_observed_obstacles = true;
   return c;
 }
 
