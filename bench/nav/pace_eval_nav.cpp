@@ -1,4 +1,6 @@
 // pace-eval-nav: closed-loop navigation evaluation, the paper's Table I (see bench/README.md).
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <memory>
 #include <sstream>
@@ -13,6 +15,9 @@
 #endif
 
 namespace {
+
+std::atomic<bool> g_interrupt{false};
+extern "C" void OnSignal(int) { g_interrupt = true; }
 
 pace::StatusOr<Eigen::Vector2d> ParsePoint(const std::string& text, const std::string& flag) {
   double x = 0, y = 0;
@@ -102,6 +107,10 @@ int main(int argc, char** argv) {
   }
 #endif
   if (forecaster) config.forecaster_name = forecaster->Describe();
+  // Ctrl-C / SIGTERM: finish the running episodes, write the report of what is done (a rerun resumes).
+  config.interrupt = &g_interrupt;
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
   pace::Status s = pace::nav::RunEvaluation(config, forecaster.get());
   if (!s.ok()) {
     std::fprintf(stderr, "pace-eval-nav: %s\n", s.ToString().c_str());

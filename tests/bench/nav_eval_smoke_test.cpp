@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -96,6 +98,19 @@ TEST(NavEvalSmokeTest, RunsResumesAndReports) {
       }
     }
   }
+
+  // Interrupted before any new episode starts (pace-eval-nav's SIGINT / SIGTERM): more episodes were asked
+  // for, none runs, and the report is rewritten from the 4 done (n 2 per cell).
+  fs::remove(dir / "results.md");
+  std::atomic<bool> interrupt{true};
+  EvalConfig more = config;
+  more.episodes = 4;
+  more.interrupt = &interrupt;
+  ASSERT_TRUE(RunEvaluation(more, nullptr).ok());
+  StatusOr<std::vector<EpisodeRow>> after = ReadEpisodeCsv((dir / "episodes.csv").string());
+  ASSERT_TRUE(after.ok());
+  EXPECT_EQ(after->size(), 4u);
+  EXPECT_NE(Slurp(dir / "results.md").find(" / 0.84 (n 2)"), std::string::npos);
 
   // Other settings in the same directory are refused, naming the file.
   EvalConfig other = config;

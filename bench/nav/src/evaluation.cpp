@@ -117,6 +117,8 @@ StatusOr<std::vector<EpisodeRow>> ReadEpisodeCsv(const std::string& path) {
 
 namespace {
 
+bool Interrupted(const EvalConfig& c) { return c.interrupt != nullptr && c.interrupt->load(); }
+
 // ------------------------------------------------------------------------------------------- worlds
 struct EvalWorld {
   sim::World world;
@@ -388,7 +390,7 @@ Status RunEvaluation(const EvalConfig& config_in, ForecastSource* forecaster) {
   const auto t_start = Clock::now();
 
   auto worker = [&] {
-    for (size_t j = next++; j < jobs.size() && !stop; j = next++) {
+    for (size_t j = next++; j < jobs.size() && !stop && !Interrupted(config); j = next++) {
       const Job& job = jobs[j];
       const std::vector<EvalWorld>& set = (*worlds).at(job.ld);
       const EvalWorld& w = set[job.episode % set.size()];
@@ -460,7 +462,7 @@ Status RunEvaluation(const EvalConfig& config_in, ForecastSource* forecaster) {
                      std::string(fill, '#').c_str(), std::string(width - fill, '.').c_str(), n, total, rate,
                      FormatDuration(el).c_str(), FormatDuration(eta).c_str());
         std::fflush(stderr);
-        if (n >= total || stop) break;
+        if (n >= total || stop || Interrupted(config)) break;
         cv.wait_for(lock, std::chrono::milliseconds(500));
       }
       std::fprintf(stderr, "\n");

@@ -24,6 +24,7 @@
 #pragma once
 
 #include <cstdint>
+#include <atomic>
 #include <optional>
 #include <string>
 #include <vector>
@@ -54,6 +55,9 @@ struct EvalConfig {
   std::optional<Eigen::Vector2d> goal;
   std::string forecaster_name;               // written to settings.json / results.md
   EpisodeConfig episode;                     // per-episode settings (speed is set per cell)
+  // When set and it becomes true (pace-eval-nav: SIGINT / SIGTERM), no new episode starts; those running
+  // finish, and the report covers every episode done so far. A later run resumes.
+  const std::atomic<bool>* interrupt = nullptr;
 
   Status Validate() const;
 };
