@@ -52,7 +52,6 @@ void FindArrival(const GoalGeometry& g, const CostWeights& w, const Eigen::Array
   }
 }
 
-
 float GoalDistance(const GoalGeometry& g, float x, float y) {
   const float d1 = std::sqrt((x - g.g1x) * (x - g.g1x) + (y - g.g1y) * (y - g.g1y));
   if (!g.has_g2) return d1;

@@ -140,8 +140,8 @@ StatusOr<Costmap> Costmap::FromGrids(const OccupancyGrid& level1, const Occupanc
   map.height_f_ = static_cast<float>(h);
   map.outside_cost_ = static_cast<float>(config.outside_cost);
   map.costs_.resize(d2.size());
-  // Conservative in both directions a cell lookup loses: the occupied square reaches res / sqrt(2) from
-  // its centre, and the queried point may lie res / sqrt(2) from the centre of the cell it falls in.
+  // The margin covers what a cell lookup loses (costmap.h): sqrt(2) cells in the worst case, half a cell
+  // for LiDAR-built maps.
   const double lethal_distance = config.robot_radius_m + config.lethal_margin_cells * res;
   for (size_t i = 0; i < d2.size(); ++i) {
     const double d = std::sqrt(static_cast<double>(d2[i])) * res;  // inf stays inf
