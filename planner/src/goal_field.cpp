@@ -201,9 +201,7 @@ void GoalField::Compute(const float* costs, uint32_t width, uint32_t height, flo
   March(0, goals.g1x, goals.g1y);
   const size_t n = d_.size();
   if (!goals.has_g2) {
-    std::copy(u_[0].begin(), u_[0].end(), d_.begin());
-    std::copy(valid_[0].begin(), valid_[0].end(), d_valid_.begin());
-    seeded_[1] = false;
+    DropG2();
     return;
   }
   March(1, goals.g2x, goals.g2y);
@@ -241,6 +239,14 @@ float GoalField::Lookup(const std::vector<float>& u, const std::vector<float>& v
   const float sum = w00 + w01 + w10 + w11;
   if (!(sum > 1e-6f)) return euclid();
   return (w00 * u[i00] + w01 * u[i01] + w10 * u[i10] + w11 * u[i11]) / sum + outside;
+}
+
+void GoalField::DropG2() {
+  goals_.has_g2 = false;
+  goals_.beta = 0.0f;
+  std::copy(u_[0].begin(), u_[0].end(), d_.begin());
+  std::copy(valid_[0].begin(), valid_[0].end(), d_valid_.begin());
+  seeded_[1] = false;
 }
 
 bool GoalField::Reaches(int goal, float x, float y) const {

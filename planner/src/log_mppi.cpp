@@ -229,7 +229,7 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
     goal_field_.Compute(costmap, goals_);
     if (goals_.has_g2 && config_.check_g2 && !G2OnTheWay(state.pose)) {
       goals_ = MakeGoalGeometry({goals.g1, std::nullopt, goals.final_goal}, config_.cost);
-      goal_field_.Compute(costmap, goals_);
+      goal_field_.DropG2();  // G1's field is already computed
       result->g2_used = false;
     }
   }

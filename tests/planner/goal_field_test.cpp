@@ -101,6 +101,20 @@ TEST(GoalFieldTest, BlendOfTwoGoalsIsBetaWeighted) {
   field.Compute(costs.data(), 5, 3, 1.0f, goals);
   EXPECT_NEAR(field.Distance(0.0f, -1.0f), 2.0, 1e-5);
   EXPECT_NEAR(field.Distance(2.0f, -1.0f), 1.2, 1e-5);  // G2: 0.3 x 4
+
+  // DropG2: D is G1's field alone, u1 = c along row 0 (4 at (2, -1), 2 at (0, -1)), as with G1 only.
+  field.DropG2();
+  EXPECT_FALSE(field.goals().has_g2);
+  EXPECT_FALSE(field.seeded(1));
+  EXPECT_NEAR(field.Distance(0.0f, -1.0f), 2.0, 1e-5);
+  EXPECT_NEAR(field.Distance(2.0f, -1.0f), 4.0, 1e-5);
+  GoalGeometry g1_only = goals;
+  g1_only.has_g2 = false;
+  GoalField fresh(HandConfig(), 5, 3);
+  fresh.Compute(costs.data(), 5, 3, 1.0f, g1_only);
+  for (float x = -2.0f; x <= 2.0f; x += 0.5f) {
+    for (float y = -1.0f; y <= 1.0f; y += 0.5f) EXPECT_FLOAT_EQ(field.Distance(x, y), fresh.Distance(x, y));
+  }
 }
 
 TEST(GoalFieldTest, GoalOutsideTheGridIsClampedWithItsOffset) {

@@ -88,6 +88,10 @@ class GoalField {
   // (so Value() there is geodesic, not the Euclidean fallback).
   bool Reaches(int goal, float x, float y) const;
 
+  // Forgets G2 after Compute(): D becomes G1's field alone, as Compute() with G1 only would give, without
+  // marching G1 again (the planner's G2 check).
+  void DropG2();
+
   // The coarse raster, for tests and pictures.
   int width() const { return cw_; }
   int height() const { return ch_; }
