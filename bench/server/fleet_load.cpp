@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "load_common.h"
+#include "pace/core/clock.h"
 #include "pace/core/config.h"
 #include "pace/core/version.h"
 #include "pace/proto/convert.h"
@@ -21,11 +22,6 @@ namespace pace::load {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-int64_t UnixNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 struct Robot {
   std::string id, token;
@@ -86,7 +82,7 @@ void DriveRobot(const FleetLoadOptions& o, int index, Clock::time_point start, C
   std::thread reader([&] {
     v1::FleetMessage m;
     while (stream->Read(&m)) {
-      const int64_t now = UnixNs();
+      const int64_t now = UnixNowNs();
       if (m.has_forecast()) {
         std::lock_guard<std::mutex> lock(mu);
         auto it = stamps.find(m.forecast().observation_sequence());
@@ -131,7 +127,7 @@ void DriveRobot(const FleetLoadOptions& o, int index, Clock::time_point start, C
     ob->mutable_pose()->set_x(x);
     ob->mutable_velocity()->set_v(0.5);
     ob->set_odometry_m(x);
-    const int64_t stamp = UnixNs();
+    const int64_t stamp = UnixNowNs();
     ob->set_stamp_unix_ns(stamp);
     {
       std::lock_guard<std::mutex> lock(mu);

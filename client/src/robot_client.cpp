@@ -17,11 +17,6 @@
 
 namespace pace::client {
 
-int64_t UnixNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
 namespace {
 
 // Observations kept after sending, so a forecast can be paired with the grid and pose it answers. A

@@ -15,6 +15,7 @@
 
 #include "auth.h"
 #include "instruction_store.h"
+#include "pace/core/clock.h"
 #include "pace/core/config.h"
 #include "pace/core/version.h"
 #include "pace/language/parser.h"
@@ -30,11 +31,6 @@
 
 namespace pace::server {
 namespace {
-
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 double MsSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
@@ -569,7 +565,7 @@ void FleetCore::Publish(Deferred& post, v1::FleetEventType type, const std::stri
   e.set_type(type);
   e.set_robot_id(robot_id);
   e.set_instruction_id(instruction_id);
-  e.set_stamp_unix_ns(NowNs());
+  e.set_stamp_unix_ns(UnixNowNs());
   e.set_message(message);
   e.set_latency_ms(latency_ms);
   for (auto& [raw, w] : watchers_) post.Add([w = w, e] { w->Push(e); });
@@ -577,7 +573,7 @@ void FleetCore::Publish(Deferred& post, v1::FleetEventType type, const std::stri
 
 void FleetCore::AuditLocked(const std::string& actor, const std::string& action, const std::string& id,
                             const std::string& robot, const std::string& outcome, const std::string& detail) {
-  if (Status s = store_->Audit({NowNs(), actor, action, id, robot, outcome, detail}); !s.ok()) {
+  if (Status s = store_->Audit({UnixNowNs(), actor, action, id, robot, outcome, detail}); !s.ok()) {
     spdlog::error("fleet: audit log write failed: {}", s.ToString());
   }
 }
@@ -641,7 +637,7 @@ Status FleetCore::Attach(const std::string& robot_id, std::shared_ptr<ConnectRea
   }
   r->stream = stream;
   r->connected = true;
-  r->last_seen_ns = NowNs();
+  r->last_seen_ns = UnixNowNs();
   if (r->estop.engaged) {
     v1::FleetMessage m;
     m.mutable_emergency_stop()->set_engaged(true);
@@ -677,7 +673,7 @@ std::vector<Instruction> FleetCore::OnObservation(const std::string& robot_id, c
   std::lock_guard<std::mutex> lock(mu_);
   RobotEntry* r = Find(robot_id);
   if (r == nullptr) return {};
-  r->last_seen_ns = NowNs();
+  r->last_seen_ns = UnixNowNs();
   r->pose = pose;
   // Travel since the previous observation; a robot whose odometry restarted (lower value) counts as 0.
   const double delta = r->odometry_m ? std::max(0.0, odometry_m - *r->odometry_m) : 0.0;
@@ -737,7 +733,7 @@ void FleetCore::RecordForecast(const std::string& robot_id, double latency_ms) {
   std::lock_guard<std::mutex> lock(mu_);
   RobotEntry* r = Find(robot_id);
   if (r == nullptr) return;
-  r->last_forecast_ns = NowNs();
+  r->last_forecast_ns = UnixNowNs();
   r->last_latency_ms = latency_ms;
   if (latency_ms > deps_.config.latency_alert_ms) {
     Publish(post, v1::FLEET_EVENT_TYPE_FORECAST_LATENCY_ALERT, robot_id, "",
@@ -792,7 +788,7 @@ Status FleetCore::SendInstruction(const v1::SendInstructionRequest& req, v1::Sen
   std::lock_guard<std::mutex> lock(mu_);
   const std::vector<std::string> targets = Targets(req.all_robots(), req.robot_ids());
   if (targets.empty()) return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
-  const int64_t now = NowNs();
+  const int64_t now = UnixNowNs();
   const std::string id = req.instruction_id().empty()
                              ? "i-" + std::to_string(now) + "-" + std::to_string(next_id_++)
                              : req.instruction_id();
@@ -851,7 +847,7 @@ Status FleetCore::SendInstruction(const v1::SendInstructionRequest& req, v1::Sen
 void FleetCore::ListRobots(v1::ListRobotsResponse* resp) {
   Deferred post;
   std::lock_guard<std::mutex> lock(mu_);
-  const int64_t now = NowNs();
+  const int64_t now = UnixNowNs();
   for (const auto& [id, r] : robots_) {
     v1::RobotStatus* s = resp->add_robots();
     s->set_robot_id(id);
@@ -914,7 +910,7 @@ void FleetCore::TimerLoop() {
   while (!timer_cv_.wait_for(tl, std::chrono::milliseconds(100), [&] { return stop_timer_; })) {
     Deferred post;
   std::lock_guard<std::mutex> lock(mu_);
-    const int64_t now = NowNs();
+    const int64_t now = UnixNowNs();
     for (auto& [id, r] : robots_) {
       bool changed = false;
       for (TrackedNote& n : r.notes) {

@@ -25,6 +25,7 @@
 #include <Eigen/Core>
 
 #include "pace/client/config.h"
+#include "pace/core/clock.h"
 #include "pace/core/forecast.h"
 #include "pace/core/grid.h"
 #include "pace/core/instruction.h"
@@ -100,6 +101,6 @@ class RobotClient {
   std::unique_ptr<Impl> impl_;
 };
 
-int64_t UnixNowNs();
+using ::pace::UnixNowNs;  // pace/core/clock.h
 
 }  // namespace pace::client
