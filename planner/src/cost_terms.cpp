@@ -13,6 +13,7 @@ Status CostWeights::Validate(const std::string& prefix) const {
   PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".obstacle_weight", obstacle_weight));
   PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".terminal_weight", terminal_weight));
   PACE_RETURN_IF_ERROR(CheckInRange(prefix + ".collision_cost", collision_cost, 0.0, 1e12));
+  PACE_RETURN_IF_ERROR(CheckCount(prefix + ".collision_horizon_steps", collision_horizon_steps, 0, 100000));
   PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".control_weight_v", control_weight_v));
   PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".control_weight_omega", control_weight_omega));
   PACE_RETURN_IF_ERROR(CheckInRange(prefix + ".level1_goal_share", level1_goal_share, 0.0, 0.4999));
@@ -61,10 +62,13 @@ float GoalDistance(const GoalGeometry& g, float x, float y) {
 
 void AddObstacleCost(const Costmap& map, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
                      const Eigen::ArrayXXf& y, int k0, int k1, Eigen::ArrayXf& cost,
-                     Eigen::ArrayXi& first_collision, const Eigen::ArrayXi* arrival) {
+                     Eigen::ArrayXi& first_collision, const Eigen::ArrayXi* arrival,
+                     float collision_threshold) {
   const int steps = static_cast<int>(x.cols());
   const Eigen::Index rows = x.rows();
-  const float per_step_collision = static_cast<float>(w.collision_cost / std::max(steps, 1));
+  const int horizon = w.collision_horizon_steps > 0 ? std::min(w.collision_horizon_steps, steps) : steps;
+  const float per_step_collision = static_cast<float>(w.collision_cost / std::max(horizon, 1));
+  const float per_step_late = static_cast<float>(w.obstacle_weight * dt);
   const float scale = static_cast<float>(w.obstacle_weight * dt);
   for (int k = k0; k < k1; ++k) first_collision[k] = steps;
   // Time outer, rollouts inner: every access is contiguous in the column-major arrays.
@@ -74,18 +78,19 @@ void AddObstacleCost(const Costmap& map, const CostWeights& w, double dt, const 
     for (int k = k0; k < k1; ++k) {
       if (arrival != nullptr && t > (*arrival)[k]) continue;  // parked at the goal
       if (first_collision[k] < t) {
-        cost[k] += per_step_collision;
+        cost[k] += t < horizon ? per_step_collision : per_step_late;
         continue;
       }
       float c = map.CostAt(xc[k], yc[k]);
       // At 3 m/s a step is 0.3 m, less than the lethal disc round a wall's tip is wide but enough to cut
       // its edge between two states: the midpoint is checked for collision too (not charged).
-      if (t > 0 && map.CostAt(0.5f * (xc[k] + xc[k - rows]), 0.5f * (yc[k] + yc[k - rows])) >= kLethalCost) {
-        c = kLethalCost;
+      if (t > 0 &&
+          map.CostAt(0.5f * (xc[k] + xc[k - rows]), 0.5f * (yc[k] + yc[k - rows])) >= collision_threshold) {
+        c = collision_threshold;
       }
-      if (c >= kLethalCost) {
+      if (c >= collision_threshold) {
         first_collision[k] = t;
-        cost[k] += per_step_collision;
+        cost[k] += t < horizon ? per_step_collision : per_step_late;
       } else {
         cost[k] += scale * c;
       }

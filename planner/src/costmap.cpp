@@ -147,7 +147,8 @@ StatusOr<Costmap> Costmap::FromGrids(const OccupancyGrid& level1, const Occupanc
     const double d = std::sqrt(static_cast<double>(d2[i])) * res;  // inf stays inf
     double cost = 0.0;
     if (d < lethal_distance) {
-      cost = kLethalCost;
+      // Graded inside the lethal disc (costmap.h): 1 at its edge, 2 on an occupied cell.
+      cost = kLethalCost + (lethal_distance - d) / lethal_distance;
     } else if (d - lethal_distance < config.inflation_m) {
       cost = config.max_inflation_cost * std::exp(-config.cost_scaling * (d - lethal_distance));
     }

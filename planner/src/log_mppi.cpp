@@ -35,6 +35,7 @@ Status PlannerConfig::Validate() const {
     PACE_RETURN_IF_ERROR(CheckCount("planner.sg_order", sg_order, 0, sg_window - 1));
   }
   PACE_RETURN_IF_ERROR(CheckCount("planner.num_threads", num_threads, 1, 256));
+  PACE_RETURN_IF_ERROR(CheckCount("planner.fallback_steps", fallback_steps, 0, horizon_steps));
   PACE_RETURN_IF_ERROR(noise.Validate("planner.noise"));
   PACE_RETURN_IF_ERROR(limits.Validate("planner.limits"));
   PACE_RETURN_IF_ERROR(cost.Validate("planner.cost"));
@@ -128,6 +129,30 @@ void LogMppiPlanner::RolloutRows(int k0, int k1) {
     v_.col(t).segment(k0, n) += u_v_[t];
     w_.col(t).segment(k0, n) += u_w_[t];
   }
+  if (config_.recovery_rollouts && k0 == 0) {
+    // Rows 1..: turn in place for m steps at +-omega_max, then U from its start (with this row's noise);
+    // the last recovery row stops for the whole horizon (omega from U). See PlannerConfig.
+    const int steps = config_.horizon_steps;
+    const float wmax = static_cast<float>(config_.limits.omega_max_rps);
+    const int last = std::min(k1, config_.num_rollouts) - 1;
+    int row = 1;
+    for (int m : kRecoveryTurnSteps) {
+      for (float sign : {1.0f, -1.0f}) {
+        if (row > last) break;
+        for (int t = steps - 1; t >= 0; --t) {
+          if (t < m) {
+            v_(row, t) = 0.0f;
+            w_(row, t) = sign * wmax;
+          } else {
+            v_(row, t) += u_v_[t - m] - u_v_[t];
+            w_(row, t) += u_w_[t - m] - u_w_[t];
+          }
+        }
+        ++row;
+      }
+    }
+    if (row <= last) v_.row(row).setZero();
+  }
   ClampBatch(config_.limits, state_.velocity, dt, k0, k1, v_, w_);
   RolloutBatch(state_.pose, dt, v_, w_, k0, k1, x_, y_, theta_);
   costs_.segment(k0, n).setZero();
@@ -136,7 +161,8 @@ void LogMppiPlanner::RolloutRows(int k0, int k1) {
     FindArrival(goals_, config_.cost, x_, y_, k0, k1, arrival_);
     arrival = &arrival_;
   }
-  AddObstacleCost(*costmap_, config_.cost, dt, x_, y_, k0, k1, costs_, first_collision_, arrival);
+  AddObstacleCost(*costmap_, config_.cost, dt, x_, y_, k0, k1, costs_, first_collision_, arrival,
+                  collision_threshold_);
   if (config_.goal_metric == GoalMetric::kGeodesic) {
     AddGoalCost(goal_field_, config_.cost, dt, x_, y_, first_collision_, k0, k1, costs_, reached_, arrival);
     AddTerminalCost(goal_field_, config_.cost, x_, y_, first_collision_, reached_, k0, k1, costs_);
@@ -192,6 +218,34 @@ bool LogMppiPlanner::G2OnTheWay(const Pose2D& pose) const {
   return goal_field_.Value(1, goals_.g1x, goals_.g1y) < goal_field_.Value(1, rx, ry);
 }
 
+int LogMppiPlanner::RolloutNominal(const Costmap& costmap, PlanResult* result) const {
+  const int n = config_.horizon_steps;
+  result->trajectory.resize(static_cast<size_t>(n) + 1);
+  result->controls.resize(static_cast<size_t>(n));
+  result->trajectory[0] = state_.pose;
+  const float fx = goals_.final_x(), fy = goals_.final_y();
+  const double tol2 = config_.cost.goal_tolerance_m * config_.cost.goal_tolerance_m;
+  bool arrived = false;
+  int collision = -1;
+  for (int t = 0; t < n; ++t) {
+    const Twist2D u{u_v_[t], u_w_[t]};
+    result->controls[t] = u;
+    const Pose2D& prev = result->trajectory[t];
+    const Pose2D next = StepUnicycle(prev, u, config_.dt_s);
+    result->trajectory[t + 1] = next;
+    if (collision >= 0 || arrived) continue;
+    const float mx = static_cast<float>(0.5 * (prev.x + next.x)), my = static_cast<float>(0.5 * (prev.y + next.y));
+    const bool mid_lethal = t > 0 && costmap.CostAt(mx, my) >= collision_threshold_;  // as AddObstacleCost
+    if (mid_lethal ||
+        costmap.CostAt(static_cast<float>(next.x), static_cast<float>(next.y)) >= collision_threshold_) {
+      collision = t + 1;
+    } else if (goals_.final_goal && (next.x - fx) * (next.x - fx) + (next.y - fy) * (next.y - fy) <= tol2) {
+      arrived = true;
+    }
+  }
+  return collision;
+}
+
 Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, const Subgoals& goals,
                             PlanResult* result) {
   if (result == nullptr) return InvalidArgumentError("planner: result must not be null");
@@ -214,6 +268,11 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
 
   costmap_ = &costmap;
   state_ = state;
+  // Graded lethal cells (costmap.h): on a lethal cell already, only moving closer to the wall collides.
+  {
+    const float here = costmap.CostAt(static_cast<float>(state.pose.x), static_cast<float>(state.pose.y));
+    collision_threshold_ = here >= kLethalCost ? here + kStartInLethalSlack : kLethalCost;
+  }
   if (cold_) {
     // No warm start yet: hold the command being executed rather than 0, so a robot already at speed is
     // not told to brake by the first, unoptimised average.
@@ -236,21 +295,25 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
   for (int i = 0; i < config_.iterations_per_plan; ++i) Iterate();
 
   const int n = config_.horizon_steps;
-  result->command = {u_v_[0], u_w_[0]};
-  result->trajectory.resize(static_cast<size_t>(n) + 1);
-  result->controls.resize(static_cast<size_t>(n));
-  result->trajectory[0] = state.pose;
-  result->trajectory_collision_step = -1;
-  for (int t = 0; t < n; ++t) {
-    const Twist2D u{u_v_[t], u_w_[t]};
-    result->controls[t] = u;
-    const Pose2D next = StepUnicycle(result->trajectory[t], u, config_.dt_s);
-    result->trajectory[t + 1] = next;
-    if (result->trajectory_collision_step < 0 &&
-        costmap.CostAt(static_cast<float>(next.x), static_cast<float>(next.y)) >= kLethalCost) {
-      result->trajectory_collision_step = t + 1;
+  result->fallback_rollout = -1;
+  int collision = RolloutNominal(costmap, result);
+  if (collision >= 0 && collision <= config_.fallback_steps && config_.safe_fallback) {
+    // Column t of the rollouts is trajectory state t + 1: U hits at column collision - 1.
+    int best = -1;
+    for (int k = 0; k < config_.num_rollouts; ++k) {
+      const bool better = best < 0 || first_collision_[k] > first_collision_[best] ||
+                          (first_collision_[k] == first_collision_[best] && costs_[k] < costs_[best]);
+      if (better) best = k;
+    }
+    if (best >= 0 && first_collision_[best] > collision - 1) {
+      u_v_ = v_.row(best).transpose();
+      u_w_ = w_.row(best).transpose();
+      result->fallback_rollout = best;
+      collision = RolloutNominal(costmap, result);
     }
   }
+  result->command = {u_v_[0], u_w_[0]};
+  result->trajectory_collision_step = collision;
   result->min_cost = costs_.minCoeff();
   result->collision_free_rollouts = static_cast<int>((first_collision_ == n).count());
   result->effective_samples = 1.0 / static_cast<double>(weights_.square().sum());

@@ -6,6 +6,7 @@ pace_add_test(goal_field_test SOURCES goal_field_test.cpp LIBS pace::planner)
 pace_add_test(cost_terms_test SOURCES cost_terms_test.cpp LIBS pace::planner)
 pace_add_test(log_mppi_test SOURCES log_mppi_test.cpp LIBS pace::planner)
 pace_add_test(closed_loop_test SOURCES closed_loop_test.cpp LIBS pace::planner)
+pace_add_test(recovery_test SOURCES recovery_test.cpp LIBS pace::planner)
 # Replaces the global operator new/delete with counting versions: its own executable.
 pace_add_test(allocation_test SOURCES allocation_test.cpp LIBS pace::planner)
 # The vectorisable float kernels are private to the library; their test reaches into planner/src.

@@ -64,6 +64,56 @@ TEST(CostTermsTest, EarlierCollisionsCostMore) {
   EXPECT_NEAR(cost[1], 1e7 / 2, 2.0);  // 2 of 4 steps (the two free steps cost 0)
 }
 
+TEST(CostTermsTest, CollisionHorizonChargesLateCollisionsAsLostSteps) {
+  // N = 4, collision_horizon_steps H = 2. Row 0 hits the occupied cell at step 0: steps 0, 1 pay
+  // 1e7 / 2 each, steps 2, 3 pay obstacle_weight * dt = 5 each: 1e7 + 10. Row 1 is free (cost 0) until it
+  // hits at step 3 >= H: 5. With H = 0 (the default) row 1 would pay 1e7 / 4.
+  const Costmap map = TestMap();
+  Eigen::ArrayXXf x = Eigen::ArrayXXf::Zero(2, 4), y = Eigen::ArrayXXf::Zero(2, 4);
+  x.row(0) << -1.95f, -1.95f, -1.95f, -1.95f;
+  y.row(0) << 0.05f, 0.05f, 0.05f, 0.05f;
+  x(1, 3) = -1.95f;
+  y(1, 3) = 0.05f;
+  CostWeights w;
+  w.collision_horizon_steps = 2;
+  Eigen::ArrayXf cost = Eigen::ArrayXf::Zero(2);
+  Eigen::ArrayXi tc(2);
+  AddObstacleCost(map, w, 0.1, x, y, 0, 2, cost, tc);
+  EXPECT_EQ(tc[0], 0);
+  EXPECT_EQ(tc[1], 3);
+  EXPECT_NEAR(cost[0], 1e7 + 10.0, 2.0);
+  EXPECT_NEAR(cost[1], 5.0, 1e-4);
+  cost.setZero();
+  AddObstacleCost(map, CostWeights{}, 0.1, x, y, 0, 2, cost, tc);
+  EXPECT_NEAR(cost[1], 1e7 / 4, 1.0);
+}
+
+TEST(CostTermsTest, OnALethalCellTheThresholdIsTheRobotsOwnCost) {
+  // Graded lethal cells (costmap.h): cost 1 + (0.35 - d) / 0.35 within 0.35 m of the occupied centre
+  // (-1.95, 0.05). Cell (20, 3), centre (-1.65, 0.05): d = 0.3, cost 1.142857; (20, 2): d = 0.2, 1.428571;
+  // (20, 4): d = 0.4, band 0.9 exp(-5 * 0.05) = 0.700921.
+  const Costmap map = TestMap();
+  ASSERT_NEAR(map.CellCost(20, 3), 1.0 + 0.05 / 0.35, 1e-5);
+  Eigen::ArrayXXf x(3, 4), y = Eigen::ArrayXXf::Constant(3, 4, 0.05f);
+  x.row(0) << -1.65f, -1.65f, -1.65f, -1.65f;  // stays on its lethal cell
+  x.row(1) << -1.55f, -1.55f, -1.55f, -1.55f;  // backs out into the band
+  x.row(2) << -1.65f, -1.75f, -1.75f, -1.75f;  // moves closer at step 1
+  Eigen::ArrayXf cost = Eigen::ArrayXf::Zero(3);
+  Eigen::ArrayXi tc(3);
+  AddObstacleCost(map, CostWeights{}, 0.1, x, y, 0, 3, cost, tc);  // threshold 1: every lethal step collides
+  EXPECT_EQ(tc[0], 0);
+  EXPECT_EQ(tc[1], 4);
+  EXPECT_EQ(tc[2], 0);
+  cost.setZero();
+  const float threshold = map.CellCost(20, 3) + 0.05f;  // what the planner passes from (-1.65, 0.05)
+  AddObstacleCost(map, CostWeights{}, 0.1, x, y, 0, 3, cost, tc, nullptr, threshold);
+  EXPECT_EQ(tc[0], 4);
+  EXPECT_NEAR(cost[0], 4 * 50 * 0.1 * (1.0 + 0.05 / 0.35), 1e-4);  // 22.857: charged, not a collision
+  EXPECT_EQ(tc[1], 4);
+  EXPECT_NEAR(cost[1], 4 * 50 * 0.1 * 0.9 * std::exp(-0.25), 1e-4);  // 14.018: cheaper than staying
+  EXPECT_EQ(tc[2], 1);
+}
+
 TEST(CostTermsTest, GoalAndTerminalTermsByHand) {
   const Costmap map = TestMap();
   const Batch b;

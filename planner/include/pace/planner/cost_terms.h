@@ -11,6 +11,9 @@
 //              so an early collision is worse than a late one, and with the default 1e7 even a collision at
 //              the last step (1e5) outweighs the largest goal cost a 10 s rollout can run up
 //              (200 * 30 m * 10 s = 6e4).
+//              With collision_horizon_steps H > 0, a collision at step t < H costs collision_cost (H - t)/H
+//              and each step after it at or beyond H costs obstacle_weight * dt. "Lethal" is cost >=
+//              collision_threshold: 1, or just above the robot's own cost when it stands on a lethal cell.
 //   goal       sum_t goal_weight * dt * D(p_t), with D frozen at p_tc after a collision (the robot would
 //              have stopped at the wall; positions computed through the wall must not earn progress).
 //   terminal   terminal_weight * D(p_{N-1}) for rollouts that neither collided nor reached the goal.
@@ -67,6 +70,10 @@ struct CostWeights {
   double obstacle_weight = 50.0;     // per unit of costmap cost per second (paper: 50)
   double terminal_weight = 200.0;    // per metre of goal distance at the horizon's end
   double collision_cost = 1e7;       // total for a collision at step 0; (N - t)/N of it at step t
+  // 0: collisions anywhere in the horizon pay as above. H > 0: a collision at step t < H pays
+  // collision_cost (H - t)/H, and every step after a collision at or beyond H pays obstacle_weight * dt
+  // (a lethal cell's cost of 1), so a wall met late in the horizon costs what lost progress costs.
+  int collision_horizon_steps = 0;
   double control_weight_v = 0.5;     // per (m/s)^2 of speed change between steps
   double control_weight_omega = 0.5; // per (rad/s)^2 of yaw-rate change between steps
   double level1_goal_share = 0.3;    // beta of the G1/G2 blend, in [0, 0.5)
@@ -95,10 +102,15 @@ void FindArrival(const GoalGeometry& g, const CostWeights& w, const Eigen::Array
                  const Eigen::ArrayXXf& y, int k0, int k1, Eigen::ArrayXi& arrival);
 
 // Adds the obstacle/collision term; writes first_collision[k] (tc, N when collision-free). With arrival,
-// steps after arrival[k] cost nothing and cannot collide.
+// steps after arrival[k] cost nothing and cannot collide. A step collides when its cost is
+// >= collision_threshold: kLethalCost normally; the planner passes a little more than the cost of the
+// robot's own cell when that cell is already lethal (costmap.h, graded lethal cells), so a rollout that
+// stays or moves away from the wall is not a collision, one that moves closer is. Steps below the
+// threshold are charged obstacle_weight * dt * c, c itself above 1 inside the disc.
 void AddObstacleCost(const Costmap& map, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
                      const Eigen::ArrayXXf& y, int k0, int k1, Eigen::ArrayXf& cost,
-                     Eigen::ArrayXi& first_collision, const Eigen::ArrayXi* arrival = nullptr);
+                     Eigen::ArrayXi& first_collision, const Eigen::ArrayXi* arrival = nullptr,
+                     float collision_threshold = kLethalCost);
 
 // Adds the goal term; reads first_collision, writes reached[k] (1 when some step before tc was within
 // the tolerance of the final goal, else 0). With arrival, steps after arrival[k] add nothing.

@@ -14,6 +14,12 @@
 //     tips where goals lie (planner/README.md, "Costmap"). The robot client and the navigation
 //     evaluation therefore use kLidarLethalMarginCells, half a cell (0.35 m). Nav2's inflation layer uses
 //     no margin at all (lethal within the inscribed radius of occupied cell centres).
+//     Lethal cells are graded: cost 1 + (lethal distance - d) / lethal distance, so 1 at the disc's edge and
+//     2 on an occupied cell; any cost >= kLethalCost (1) is lethal. Why: a robot that stopped at the edge
+//     of the disc can find itself a little inside it after the next scan (a cell lookup is off by up to
+//     half a diagonal), and then every rollout, standing still included, starts on a lethal cell. The
+//     planner then counts as a collision only a cost above the one the robot stands on
+//     (cost_terms.h, AddObstacleCost), so it backs away from the wall instead of giving up.
 //   * inflation band: for d beyond that, max_inflation_cost * exp(-cost_scaling * (d - lethal distance))
 //     while d - lethal distance < inflation_m, else 0 (the Nav2 inflation-layer shape).
 //   * unknown cells cost max(unknown_cost, inflation); points outside the grid cost outside_cost.

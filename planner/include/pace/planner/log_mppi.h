@@ -7,7 +7,8 @@
 // so it carries over unchanged when the grid, and with it the frame, is replaced.
 //
 // One Plan() call = `iterations_per_plan` Log-MPPI iterations (REFERENCE section 3):
-//   1. K rollouts of N steps: rollout 0 is the nominal sequence U itself (noise-free), rollouts 1..K-1 are
+//   1. K rollouts of N steps: rollout 0 is the nominal sequence U itself (noise-free), rows 1..17 the
+//      recovery rollouts (PlannerConfig::recovery_rollouts: turn in place, then U; or stop), the rest
 //      U + du with du normal-log-normal (pace/planner/noise.h); every sampled sequence is clamped to the
 //      unicycle limits (pace/planner/unicycle.h) and rolled out by forward Euler.
 //   2. Cost S_k per rollout (pace/planner/cost_terms.h).
@@ -15,6 +16,8 @@
 //   4. U <- sum_k w_k V_k, with V_k the clamped sampled sequence U + du_k (clamping first keeps the update
 //      a convex combination of feasible sequences, hence feasible).
 //   5. Savitzky-Golay smoothing of each channel of U, then one more clamp (smoothing may overshoot).
+//   6. Safe fallback (PlannerConfig::safe_fallback): if the rollout of U hits a lethal cell within
+//      fallback_steps, U becomes the cheapest collision-free sampled rollout.
 // The command is U[0]; the trajectory is the rollout of U; then U shifts by one step (the last control
 // repeats) to warm-start the next call. The very first call (and the first after Reset()) starts from U
 // filled with the current command instead of zeros, so a robot at speed is not braked by a cold start.
@@ -77,6 +80,19 @@ struct PlannerConfig {
   // advances (the farthest observed point of the way, as the oracle and the robot client give it): a fixed
   // G1 that the robot has passed fails the check, so disable it for fixed goals.
   bool check_g2 = true;
+  // Recovery rollouts (planner/README.md, "Recovery"): rows 1..17 of every iteration are not U + noise but
+  // "turn in place, then resume U": v = 0 and omega = +-omega_max for m steps (m in kRecoveryTurnSteps, both
+  // signs), then U from its start with the usual noise; one more row stops for the whole horizon. Noise
+  // around U cannot find these: with a v std of 0.5 m/s and an omega std of 0.1 rad/s every sample of a
+  // robot at 3 m/s in front of a wall still runs into it.
+  bool recovery_rollouts = true;
+  // Safe fallback: when the rollout of the optimised U reaches a lethal cell within fallback_steps (before
+  // arrival at a final goal), U is replaced by the cheapest sampled rollout that never does, or, when every
+  // rollout does, by the one that does latest if that is later than U. PlanResult::fallback_rollout says
+  // which. A collision further ahead is left to the next periods' re-planning: in a room smaller than the
+  // 10 s horizon most rollouts meet a wall somewhere, and replacing U for those made the robot creep.
+  bool safe_fallback = true;
+  int fallback_steps = 10;  // 1 s at dt 0.1: 3 m at 3 m/s
 
   Status Validate() const;
 };
@@ -96,7 +112,15 @@ struct PlanResult {
   double effective_samples = 0.0;  // 1 / sum w_k^2: how many rollouts the update really averaged
   int trajectory_collision_step = -1;  // first step of `trajectory` on a lethal cell, -1 when none
   bool g2_used = false;                // a G2 was given and passed the check (PlannerConfig::check_g2)
+  int fallback_rollout = -1;  // the sampled rollout that replaced U (PlannerConfig::safe_fallback), -1: none
 };
+
+// Turn-in-place lengths of the recovery rollouts, in steps (0.2 .. 3.2 rad at 2 rad/s and 0.1 s).
+inline constexpr int kRecoveryTurnSteps[] = {1, 2, 3, 4, 6, 8, 11, 16};
+// On a lethal cell, a step collides only above the robot's own cost plus this (one cell of grading at
+// 0.35 m lethal distance and 0.1 m cells is 0.29; this lets rollouts slide along the same band).
+inline constexpr float kStartInLethalSlack = 0.05f;
+inline constexpr int kRecoveryRows = 2 * static_cast<int>(sizeof(kRecoveryTurnSteps) / sizeof(int)) + 1;
 
 // w_k = exp(-(S_k - min S) / lambda), normalised to sum 1, in place; returns min S. Non-finite costs get
 // weight 0; if every cost is non-finite the weights are uniform.
@@ -131,6 +155,9 @@ class LogMppiPlanner {
   void Iterate();
   // PlannerConfig::check_g2 on the field just computed with G1 and G2.
   bool G2OnTheWay(const Pose2D& pose) const;
+  // Rolls out U into result->trajectory; returns the index of its first lethal state (-1: none), checking
+  // midpoints as AddObstacleCost does and nothing after arrival at a final goal.
+  int RolloutNominal(const Costmap& costmap, PlanResult* result) const;
 
   PlannerConfig config_;
   NormalLogNormalNoise noise_;
@@ -142,6 +169,7 @@ class LogMppiPlanner {
   // Per-call inputs, valid during Plan().
   const Costmap* costmap_ = nullptr;
   PlannerState state_;
+  float collision_threshold_ = kLethalCost;  // AddObstacleCost's threshold for this call
   GoalGeometry goals_;
   GoalField goal_field_;  // recomputed once per Plan() when goal_metric == kGeodesic
 

@@ -1,0 +1,144 @@
+// Recovery rollouts, the safe fallback and graded lethal cells (pace/planner/log_mppi.h, costmap.h).
+//
+// The scenes are one straight wall in a 240 x 240 grid at 0.1 m (x = (col - 120 + 0.5) * 0.1 at a cell
+// centre), with the LiDAR costmap: lethal distance 0.3 + 0.05 = 0.35 m from an occupied cell's centre.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "pace/planner/costmap.h"
+#include "pace/planner/log_mppi.h"
+#include "pace/planner/unicycle.h"
+
+namespace pace::planner {
+namespace {
+
+// Occupied column `col` (every row): a wall across the whole grid at x = (col - 119.5) * 0.1.
+Costmap WallColumn(int col) {
+  OccupancyGrid g = OccupancyGrid::Filled(240, 240, 0.1f, kFree);
+  for (int r = 0; r < 240; ++r) g.Set(r, col, kOccupied);
+  return *Costmap::FromGrids(g, nullptr, LidarCostmap());
+}
+
+PlannerConfig Config(bool recovery, bool fallback, uint64_t seed = 7) {
+  PlannerConfig cfg;
+  cfg.seed = seed;
+  cfg.limits.v_max_mps = 3.0;
+  cfg.recovery_rollouts = recovery;
+  cfg.safe_fallback = fallback;
+  return cfg;
+}
+
+float CostAtPose(const Costmap& map, const Pose2D& p) {
+  return map.CostAt(static_cast<float>(p.x), static_cast<float>(p.y));
+}
+
+// Wall at x = 1.25 m (col 132); lethal from the cell [0.9, 1.0) on (centre 0.95, d = 0.3). The robot is
+// at the origin heading +x at 3 m/s, G1 = (0, 3) on its left. Noise round U = (3, 0) (the cold start
+// holds the command) has an omega std of 0.1 rad/s: no sample turns 90 degrees within the 0.9 m it has,
+// and none stops within it (that needs a mean speed under 0.09 m/s for 10 s), so every sample hits.
+TEST(RecoveryTest, AtSpeedBeforeAWallOnlyTheRecoveryRowsAreFree) {
+  const Costmap map = WallColumn(132);
+  const Subgoals goals{{0.0, 3.0}, std::nullopt};
+  const PlannerState start{{0.0, 0.0, 0.0}, {3.0, 0.0}};
+
+  auto plain = LogMppiPlanner::Create(Config(false, false));
+  ASSERT_TRUE(plain.ok());
+  PlanResult r;
+  ASSERT_TRUE((*plain)->Plan(start, map, goals, &r).ok());
+  EXPECT_EQ(r.collision_free_rollouts, 0);
+  EXPECT_GT(r.trajectory_collision_step, 0);  // the command drives into the wall
+
+  auto safe = LogMppiPlanner::Create(Config(true, true));
+  ASSERT_TRUE(safe.ok());
+  ASSERT_TRUE((*safe)->Plan(start, map, goals, &r).ok());
+  // The stop row stands at the origin (cost 0) and the turn rows of 8 steps or more (1.6 rad and up)
+  // turn away before they drive: at least those are free.
+  EXPECT_GE(r.collision_free_rollouts, 1);
+  EXPECT_LE(r.collision_free_rollouts, kRecoveryRows);
+  EXPECT_EQ(r.trajectory_collision_step, -1);
+}
+
+// Closed loop on the same scene: the robot stops, turns and drives to G1 without ever standing on a
+// lethal cell. (Without the recovery rows plain MPPI also brakes in time here, over several calls, from
+// the least bad of its colliding samples; the single call above shows what it commands first.)
+TEST(RecoveryTest, ClosedLoopStopsTurnsAndReachesTheGoal) {
+  const Costmap map = WallColumn(132);
+  const Subgoals goals{{0.0, 3.0}, std::nullopt, true};
+  auto p = LogMppiPlanner::Create(Config(true, true));
+  ASSERT_TRUE(p.ok());
+  PlannerState s{{0.0, 0.0, 0.0}, {3.0, 0.0}};
+  PlanResult r;
+  bool reached = false;
+  for (int step = 0; step < 80 && !reached; ++step) {
+    ASSERT_TRUE((*p)->Plan(s, map, goals, &r).ok());
+    s.velocity = r.command;
+    s.pose = StepUnicycle(s.pose, r.command, 0.1);
+    ASSERT_LT(CostAtPose(map, s.pose), kLethalCost) << "step " << step;
+    reached = std::hypot(s.pose.x - 0.0, s.pose.y - 3.0) <= 0.5;
+  }
+  EXPECT_TRUE(reached) << "ended at " << s.pose.x << ", " << s.pose.y;
+}
+
+// With uniform weights (lambda = 1e9) the update is the mean of all rollouts: the colliding noise rows
+// outnumber the recovery rows 1006 to 17, so the mean still drives into the wall. The fallback replaces
+// it with the cheapest free rollout, which is one of the recovery rows.
+TEST(RecoveryTest, FallbackReplacesACollidingAverageWithTheCheapestFreeRollout) {
+  const Costmap map = WallColumn(132);
+  const Subgoals goals{{0.0, 3.0}, std::nullopt};
+  const PlannerState start{{0.0, 0.0, 0.0}, {3.0, 0.0}};
+  for (bool fallback : {false, true}) {
+    PlannerConfig cfg = Config(true, fallback);
+    cfg.lambda = 1e9;
+    auto p = LogMppiPlanner::Create(cfg);
+    ASSERT_TRUE(p.ok());
+    PlanResult r;
+    ASSERT_TRUE((*p)->Plan(start, map, goals, &r).ok());
+    ASSERT_GE(r.collision_free_rollouts, 1);
+    if (!fallback) {
+      EXPECT_GT(r.trajectory_collision_step, 0);
+      EXPECT_EQ(r.fallback_rollout, -1);
+      continue;
+    }
+    EXPECT_EQ(r.trajectory_collision_step, -1);
+    ASSERT_GE(r.fallback_rollout, 1);
+    EXPECT_LE(r.fallback_rollout, kRecoveryRows);
+    // It is the cheapest rollout: free rollouts cost far less than any collision (>= 1e5).
+    const Eigen::ArrayXf& costs = (*p)->last_costs();
+    EXPECT_FLOAT_EQ(costs[r.fallback_rollout], costs.minCoeff());
+    // A recovery row starts by standing still (turn in place or stop).
+    EXPECT_EQ(r.command.v, 0.0);
+  }
+}
+
+// Start inside the lethal disc: wall at x = 0.35 (col 123), robot at the cell centre (0.05, 0.05),
+// d = 0.3 < 0.35, cost 1 + 0.05 / 0.35 = 1.143. Standing still, or driving along the wall (+y) at the
+// same d, is not a collision; a step closer is. G1 = (0.05, 3.05) along the wall.
+TEST(RecoveryTest, OnALethalCellOnlyMovingCloserToTheWallCollides) {
+  const Costmap map = WallColumn(123);
+  const Pose2D pose{0.05, 0.05, M_PI / 2};
+  ASSERT_NEAR(CostAtPose(map, pose), 1.0 + 0.05 / 0.35, 1e-5);
+  auto p = LogMppiPlanner::Create(Config(true, true));
+  ASSERT_TRUE(p.ok());
+  const Subgoals goals{{0.05, 3.05}, std::nullopt, true};
+  PlannerState s{pose, {0.0, 0.0}};
+  PlanResult r;
+  ASSERT_TRUE((*p)->Plan(s, map, goals, &r).ok());
+  EXPECT_GT(r.collision_free_rollouts, 0);  // before graded cells: 0, every row started on a lethal cell
+  EXPECT_EQ(r.trajectory_collision_step, -1);
+  const float start_cost = CostAtPose(map, pose);
+  bool reached = false;
+  for (int step = 0; step < 60 && !reached; ++step) {
+    if (step > 0) {
+      ASSERT_TRUE((*p)->Plan(s, map, goals, &r).ok());
+    }
+    s.velocity = r.command;
+    s.pose = StepUnicycle(s.pose, r.command, 0.1);
+    EXPECT_LE(CostAtPose(map, s.pose), start_cost + kStartInLethalSlack) << "step " << step;
+    reached = std::hypot(s.pose.x - 0.05, s.pose.y - 3.05) <= 0.5;
+  }
+  EXPECT_TRUE(reached) << "ended at " << s.pose.x << ", " << s.pose.y;
+}
+
+}  // namespace
+}  // namespace pace::planner
