@@ -63,7 +63,7 @@ float GoalDistance(const GoalGeometry& g, float x, float y) {
 void AddObstacleCost(const Costmap& map, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
                      const Eigen::ArrayXXf& y, int k0, int k1, Eigen::ArrayXf& cost,
                      Eigen::ArrayXi& first_collision, const Eigen::ArrayXi* arrival,
-                     float collision_threshold) {
+                     const LethalStart* start) {
   const int steps = static_cast<int>(x.cols());
   const Eigen::Index rows = x.rows();
   const int horizon = w.collision_horizon_steps > 0 ? std::min(w.collision_horizon_steps, steps) : steps;
@@ -81,14 +81,15 @@ void AddObstacleCost(const Costmap& map, const CostWeights& w, double dt, const 
         cost[k] += t < horizon ? per_step_collision : per_step_late;
         continue;
       }
-      float c = map.CostAt(xc[k], yc[k]);
+      const float c = map.CostAt(xc[k], yc[k]);
+      bool hit = IsCollision(c, xc[k], yc[k], start);
       // At 3 m/s a step is 0.3 m, less than the lethal disc round a wall's tip is wide but enough to cut
       // its edge between two states: the midpoint is checked for collision too (not charged).
-      if (t > 0 &&
-          map.CostAt(0.5f * (xc[k] + xc[k - rows]), 0.5f * (yc[k] + yc[k - rows])) >= collision_threshold) {
-        c = collision_threshold;
+      if (!hit && t > 0) {
+        const float mx = 0.5f * (xc[k] + xc[k - rows]), my = 0.5f * (yc[k] + yc[k - rows]);
+        hit = IsCollision(map.CostAt(mx, my), mx, my, start);
       }
-      if (c >= collision_threshold) {
+      if (hit) {
         first_collision[k] = t;
         cost[k] += t < horizon ? per_step_collision : per_step_late;
       } else {

@@ -162,7 +162,7 @@ void LogMppiPlanner::RolloutRows(int k0, int k1) {
     arrival = &arrival_;
   }
   AddObstacleCost(*costmap_, config_.cost, dt, x_, y_, k0, k1, costs_, first_collision_, arrival,
-                  collision_threshold_);
+                  lethal_start_ ? &lethal_start_value_ : nullptr);
   if (config_.goal_metric == GoalMetric::kGeodesic) {
     AddGoalCost(goal_field_, config_.cost, dt, x_, y_, first_collision_, k0, k1, costs_, reached_, arrival);
     AddTerminalCost(goal_field_, config_.cost, x_, y_, first_collision_, reached_, k0, k1, costs_);
@@ -235,9 +235,10 @@ int LogMppiPlanner::RolloutNominal(const Costmap& costmap, PlanResult* result) c
     result->trajectory[t + 1] = next;
     if (collision >= 0 || arrived) continue;
     const float mx = static_cast<float>(0.5 * (prev.x + next.x)), my = static_cast<float>(0.5 * (prev.y + next.y));
-    const bool mid_lethal = t > 0 && costmap.CostAt(mx, my) >= collision_threshold_;  // as AddObstacleCost
-    if (mid_lethal ||
-        costmap.CostAt(static_cast<float>(next.x), static_cast<float>(next.y)) >= collision_threshold_) {
+    const LethalStart* start = lethal_start_ ? &lethal_start_value_ : nullptr;
+    const float nx = static_cast<float>(next.x), ny = static_cast<float>(next.y);
+    const bool mid_lethal = t > 0 && IsCollision(costmap.CostAt(mx, my), mx, my, start);  // as AddObstacleCost
+    if (mid_lethal || IsCollision(costmap.CostAt(nx, ny), nx, ny, start)) {
       collision = t + 1;
     } else if (goals_.final_goal && (next.x - fx) * (next.x - fx) + (next.y - fy) * (next.y - fy) <= tol2) {
       arrived = true;
@@ -268,10 +269,13 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
 
   costmap_ = &costmap;
   state_ = state;
-  // Graded lethal cells (costmap.h): on a lethal cell already, only moving closer to the wall collides.
+  // Graded lethal cells (costmap.h): on a lethal cell already, turning in place and backing away are no
+  // collisions (IsCollision).
   {
-    const float here = costmap.CostAt(static_cast<float>(state.pose.x), static_cast<float>(state.pose.y));
-    collision_threshold_ = here >= kLethalCost ? here + kStartInLethalSlack : kLethalCost;
+    const float px = static_cast<float>(state.pose.x), py = static_cast<float>(state.pose.y);
+    const float here = costmap.CostAt(px, py);
+    lethal_start_ = here >= kLethalCost;
+    lethal_start_value_ = {px, py, here};
   }
   if (cold_) {
     // No warm start yet: hold the command being executed rather than 0, so a robot already at speed is

@@ -88,30 +88,34 @@ TEST(CostTermsTest, CollisionHorizonChargesLateCollisionsAsLostSteps) {
   EXPECT_NEAR(cost[1], 1e7 / 4, 1.0);
 }
 
-TEST(CostTermsTest, OnALethalCellTheThresholdIsTheRobotsOwnCost) {
+TEST(CostTermsTest, OnALethalCellOnlyTurningInPlaceOrBackingAwayIsNoCollision) {
   // Graded lethal cells (costmap.h): cost 1 + (0.35 - d) / 0.35 within 0.35 m of the occupied centre
   // (-1.95, 0.05). Cell (20, 3), centre (-1.65, 0.05): d = 0.3, cost 1.142857; (20, 2): d = 0.2, 1.428571;
-  // (20, 4): d = 0.4, band 0.9 exp(-5 * 0.05) = 0.700921.
+  // (20, 4): d = 0.4, band 0.9 exp(-5 * 0.05) = 0.700921; (17, 0), centre (-1.95, -0.25): d = 0.3 again.
   const Costmap map = TestMap();
   ASSERT_NEAR(map.CellCost(20, 3), 1.0 + 0.05 / 0.35, 1e-5);
-  Eigen::ArrayXXf x(3, 4), y = Eigen::ArrayXXf::Constant(3, 4, 0.05f);
-  x.row(0) << -1.65f, -1.65f, -1.65f, -1.65f;  // stays on its lethal cell
+  Eigen::ArrayXXf x(4, 4), y = Eigen::ArrayXXf::Constant(4, 4, 0.05f);
+  x.row(0) << -1.65f, -1.65f, -1.65f, -1.65f;  // turns in place on its lethal cell
   x.row(1) << -1.55f, -1.55f, -1.55f, -1.55f;  // backs out into the band
   x.row(2) << -1.65f, -1.75f, -1.75f, -1.75f;  // moves closer at step 1
-  Eigen::ArrayXf cost = Eigen::ArrayXf::Zero(3);
-  Eigen::ArrayXi tc(3);
-  AddObstacleCost(map, CostWeights{}, 0.1, x, y, 0, 3, cost, tc);  // threshold 1: every lethal step collides
+  x.row(3) << -1.65f, -1.95f, -1.95f, -1.95f;  // moves along the disc to a cell of the same cost
+  y.row(3) << 0.05f, -0.25f, -0.25f, -0.25f;
+  Eigen::ArrayXf cost = Eigen::ArrayXf::Zero(4);
+  Eigen::ArrayXi tc(4);
+  AddObstacleCost(map, CostWeights{}, 0.1, x, y, 0, 4, cost, tc);  // no lethal start: every lethal step hits
   EXPECT_EQ(tc[0], 0);
   EXPECT_EQ(tc[1], 4);
   EXPECT_EQ(tc[2], 0);
+  EXPECT_EQ(tc[3], 0);
   cost.setZero();
-  const float threshold = map.CellCost(20, 3) + 0.05f;  // what the planner passes from (-1.65, 0.05)
-  AddObstacleCost(map, CostWeights{}, 0.1, x, y, 0, 3, cost, tc, nullptr, threshold);
+  const LethalStart start{-1.65f, 0.05f, map.CellCost(20, 3)};  // what the planner passes from there
+  AddObstacleCost(map, CostWeights{}, 0.1, x, y, 0, 4, cost, tc, nullptr, &start);
   EXPECT_EQ(tc[0], 4);
   EXPECT_NEAR(cost[0], 4 * 50 * 0.1 * (1.0 + 0.05 / 0.35), 1e-4);  // 22.857: charged, not a collision
   EXPECT_EQ(tc[1], 4);
   EXPECT_NEAR(cost[1], 4 * 50 * 0.1 * 0.9 * std::exp(-0.25), 1e-4);  // 14.018: cheaper than staying
   EXPECT_EQ(tc[2], 1);
+  EXPECT_EQ(tc[3], 1);  // not cheaper than the start, and not the start: a collision
 }
 
 TEST(CostTermsTest, GoalAndTerminalTermsByHand) {

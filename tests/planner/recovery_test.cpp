@@ -112,9 +112,9 @@ TEST(RecoveryTest, FallbackReplacesACollidingAverageWithTheCheapestFreeRollout) 
 }
 
 // Start inside the lethal disc: wall at x = 0.35 (col 123), robot at the cell centre (0.05, 0.05),
-// d = 0.3 < 0.35, cost 1 + 0.05 / 0.35 = 1.143. Standing still, or driving along the wall (+y) at the
-// same d, is not a collision; a step closer is. G1 = (0.05, 3.05) along the wall.
-TEST(RecoveryTest, OnALethalCellOnlyMovingCloserToTheWallCollides) {
+// d = 0.3 < 0.35, cost 1 + 0.05 / 0.35 = 1.143. Turning in place and backing away (-x) are no collisions;
+// anything else inside the disc is. G1 = (0.05, 3.05) along the wall: the robot must back off, then go.
+TEST(RecoveryTest, OnALethalCellTheRobotBacksAwayAndGoes) {
   const Costmap map = WallColumn(123);
   const Pose2D pose{0.05, 0.05, M_PI / 2};
   ASSERT_NEAR(CostAtPose(map, pose), 1.0 + 0.05 / 0.35, 1e-5);
@@ -134,7 +134,7 @@ TEST(RecoveryTest, OnALethalCellOnlyMovingCloserToTheWallCollides) {
     }
     s.velocity = r.command;
     s.pose = StepUnicycle(s.pose, r.command, 0.1);
-    EXPECT_LE(CostAtPose(map, s.pose), start_cost + kStartInLethalSlack) << "step " << step;
+    EXPECT_LE(CostAtPose(map, s.pose), start_cost + 1e-4f) << "step " << step;
     reached = std::hypot(s.pose.x - 0.05, s.pose.y - 3.05) <= 0.5;
   }
   EXPECT_TRUE(reached) << "ended at " << s.pose.x << ", " << s.pose.y;

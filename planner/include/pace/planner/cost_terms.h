@@ -12,8 +12,8 @@
 //              the last step (1e5) outweighs the largest goal cost a 10 s rollout can run up
 //              (200 * 30 m * 10 s = 6e4).
 //              With collision_horizon_steps H > 0, a collision at step t < H costs collision_cost (H - t)/H
-//              and each step after it at or beyond H costs obstacle_weight * dt. "Lethal" is cost >=
-//              collision_threshold: 1, or just above the robot's own cost when it stands on a lethal cell.
+//              and each step after it at or beyond H costs obstacle_weight * dt. "Lethal" is cost >= 1,
+//              with exceptions when the robot already stands on a lethal cell (IsCollision below).
 //   goal       sum_t goal_weight * dt * D(p_t), with D frozen at p_tc after a collision (the robot would
 //              have stopped at the wall; positions computed through the wall must not earn progress).
 //   terminal   terminal_weight * D(p_{N-1}) for rollouts that neither collided nor reached the goal.
@@ -45,6 +45,7 @@
 // Threading: pure functions; they write only rows [k0, k1) of their outputs.
 #pragma once
 
+#include <cmath>
 #include <optional>
 #include <string>
 
@@ -101,16 +102,32 @@ float GoalDistance(const GoalGeometry& g, float x, float y);
 void FindArrival(const GoalGeometry& g, const CostWeights& w, const Eigen::ArrayXXf& x,
                  const Eigen::ArrayXXf& y, int k0, int k1, Eigen::ArrayXi& arrival);
 
+// The robot's own position and cost when it stands on a lethal cell (graded cells, costmap.h).
+struct LethalStart {
+  float x = 0.0f, y = 0.0f;  // the robot's position, planner frame
+  float cost = 0.0f;         // its cell's cost, >= kLethalCost
+};
+
+// Whether a state of cost c at (x, y) is a collision: c >= kLethalCost, except, when the robot starts on a
+// lethal cell (start != nullptr), at the start position itself (turning in place: a disc cannot hit
+// anything) and on cells strictly cheaper than the start's (backing away from the wall).
+inline bool IsCollision(float c, float x, float y, const LethalStart* start) {
+  if (c < kLethalCost) return false;
+  if (start == nullptr) return true;
+  constexpr float kSamePlace = 1e-4f;  // m; turning in place keeps x, y bit-identical
+  if (std::abs(x - start->x) <= kSamePlace && std::abs(y - start->y) <= kSamePlace) return false;
+  return !(c < start->cost - 1e-4f);
+}
+
 // Adds the obstacle/collision term; writes first_collision[k] (tc, N when collision-free). With arrival,
-// steps after arrival[k] cost nothing and cannot collide. A step collides when its cost is
-// >= collision_threshold: kLethalCost normally; the planner passes a little more than the cost of the
-// robot's own cell when that cell is already lethal (costmap.h, graded lethal cells), so a rollout that
-// stays or moves away from the wall is not a collision, one that moves closer is. Steps below the
-// threshold are charged obstacle_weight * dt * c, c itself above 1 inside the disc.
+// steps after arrival[k] cost nothing and cannot collide. A step collides by IsCollision(); the planner
+// passes `start` when the robot's own cell is already lethal, so a rollout that turns in place or moves
+// away from the wall is not a collision, one that stays in the disc without backing away is. Steps that do
+// not collide are charged obstacle_weight * dt * c, c itself above 1 inside the disc.
 void AddObstacleCost(const Costmap& map, const CostWeights& w, double dt, const Eigen::ArrayXXf& x,
                      const Eigen::ArrayXXf& y, int k0, int k1, Eigen::ArrayXf& cost,
                      Eigen::ArrayXi& first_collision, const Eigen::ArrayXi* arrival = nullptr,
-                     float collision_threshold = kLethalCost);
+                     const LethalStart* start = nullptr);
 
 // Adds the goal term; reads first_collision, writes reached[k] (1 when some step before tc was within
 // the tolerance of the final goal, else 0). With arrival, steps after arrival[k] add nothing.

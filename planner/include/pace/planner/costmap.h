@@ -3,7 +3,7 @@
 // Built from the Level-1 grid alone, or from Level-1 merged with a Level-2 forecast (same raster). The
 // merge keeps every cell Level-1 knows (it is observed) and takes Level-2's class where Level-1 says
 // unknown (REFERENCE section 1: L2 contains L1). Costs per cell, in [0, 1]:
-//   * lethal (1.0): with d the distance between the cell's centre and the nearest occupied cell's centre,
+//   * lethal (>= 1.0, graded below): with d the distance between the cell's centre and the nearest occupied cell's centre,
 //     d < robot_radius + lethal_margin_cells * resolution. The default margin is the worst case of a cell
 //     lookup, sqrt(2) cells: res / sqrt(2) for the occupied square's extent plus res / sqrt(2) for where
 //     in its own cell the queried point lies (0.441 m for 0.3 m at 0.1 m/cell); safe when occupied cells

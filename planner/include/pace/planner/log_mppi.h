@@ -117,9 +117,6 @@ struct PlanResult {
 
 // Turn-in-place lengths of the recovery rollouts, in steps (0.2 .. 3.2 rad at 2 rad/s and 0.1 s).
 inline constexpr int kRecoveryTurnSteps[] = {1, 2, 3, 4, 6, 8, 11, 16};
-// On a lethal cell, a step collides only above the robot's own cost plus this (one cell of grading at
-// 0.35 m lethal distance and 0.1 m cells is 0.29; this lets rollouts slide along the same band).
-inline constexpr float kStartInLethalSlack = 0.05f;
 inline constexpr int kRecoveryRows = 2 * static_cast<int>(sizeof(kRecoveryTurnSteps) / sizeof(int)) + 1;
 
 // w_k = exp(-(S_k - min S) / lambda), normalised to sum 1, in place; returns min S. Non-finite costs get
@@ -169,7 +166,8 @@ class LogMppiPlanner {
   // Per-call inputs, valid during Plan().
   const Costmap* costmap_ = nullptr;
   PlannerState state_;
-  float collision_threshold_ = kLethalCost;  // AddObstacleCost's threshold for this call
+  bool lethal_start_ = false;        // this call's robot stands on a lethal cell
+  LethalStart lethal_start_value_;   // its position and cost (AddObstacleCost's `start`)
   GoalGeometry goals_;
   GoalField goal_field_;  // recomputed once per Plan() when goal_metric == kGeodesic
 
