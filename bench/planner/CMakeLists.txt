@@ -1,3 +1,6 @@
 add_executable(pace_planner_bench planner_bench.cpp)
 target_link_libraries(pace_planner_bench PRIVATE pace::planner benchmark::benchmark)
 pace_warnings(pace_planner_bench)
+add_executable(pace_closed_loop_seeds closed_loop_seeds.cpp)
+target_link_libraries(pace_closed_loop_seeds PRIVATE pace::planner)
+pace_warnings(pace_closed_loop_seeds)
