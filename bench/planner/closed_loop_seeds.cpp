@@ -18,18 +18,6 @@ namespace {
 using namespace pace;
 using namespace pace::planner;
 
-// Free where `free(x, y)` holds at the cell centre (240 x 240 at 0.1 m), occupied elsewhere.
-OccupancyGrid World(const std::function<bool(double, double)>& free) {
-  OccupancyGrid g = OccupancyGrid::Filled(240, 240, 0.1f, kOccupied);
-  for (int r = 0; r < 240; ++r) {
-    for (int c = 0; c < 240; ++c) {
-      const Eigen::Vector2d p = g.CellCenter(r, c);
-      if (free(p.x(), p.y())) g.Set(r, c, kFree);
-    }
-  }
-  return g;
-}
-
 struct Scenario {
   const char* name;
   OccupancyGrid world;
@@ -53,17 +41,18 @@ int main(int argc, char** argv) {
   };
   // The same worlds, starts and goals as closed_loop_test.cpp.
   const Scenario scenarios[] = {
-      {"open", World([](double x, double y) { return std::fabs(x) < 11.5 && std::fabs(y) < 11.5; }),
+      {"open", GridWorld([](double x, double y) { return std::fabs(x) < 11.5 && std::fabs(y) < 11.5; }),
        {-5.0, -3.0, 0.0}, {}, {{4.0, 3.0}, std::nullopt}, 20.0, true},
-      {"corridor 1.5 m", World([](double x, double y) {
+      {"corridor 1.5 m", GridWorld([](double x, double y) {
          return (x > -11.0 && x < -6.0 && std::fabs(y) < 3.0) || (x >= -6.0 && x <= 6.0 && y > -0.7 && y < 0.8) ||
                 (x > 6.0 && x < 11.0 && std::fabs(y) < 3.0);
        }),
        {-9.0, 1.5, 0.0}, {}, {{9.0, -1.0}, std::nullopt}, 30.0, true},
-      {"corner at 2 m/s", World(corner), {-9.0, 0.0, 0.0}, {2.0, 0.0}, {{6.0, 9.0}, std::nullopt}, 25.0, true},
-      {"corner, G1 + G2", World(corner), {-9.0, 0.0, 0.0}, {2.0, 0.0}, {{5.5, 0.0}, Eigen::Vector2d(6.0, 9.0)},
-       25.0, false},
-      {"dead end", World([](double x, double y) { return x > -11.0 && x < 3.0 && std::fabs(y) < 1.0; }),
+      {"corner at 2 m/s", GridWorld(corner), {-9.0, 0.0, 0.0}, {2.0, 0.0}, {{6.0, 9.0}, std::nullopt}, 25.0,
+       true},
+      {"corner, G1 + G2", GridWorld(corner), {-9.0, 0.0, 0.0}, {2.0, 0.0},
+       {{5.5, 0.0}, Eigen::Vector2d(6.0, 9.0)}, 25.0, false},
+      {"dead end", GridWorld([](double x, double y) { return x > -11.0 && x < 3.0 && std::fabs(y) < 1.0; }),
        {-8.0, 0.0, 0.0}, {2.0, 0.0}, {{6.0, 0.0}, std::nullopt}, 15.0, true},
   };
   std::printf("| scenario | recovery + fallback | reached | contacts | mean time s | last-3 s speed m/s |\n");

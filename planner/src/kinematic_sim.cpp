@@ -7,6 +7,18 @@
 
 namespace pace::planner {
 
+OccupancyGrid GridWorld(const std::function<bool(double, double)>& free, uint32_t width, uint32_t height,
+                        float resolution_m) {
+  OccupancyGrid g = OccupancyGrid::Filled(width, height, resolution_m, kOccupied);
+  for (int r = 0; r < static_cast<int>(height); ++r) {
+    for (int col = 0; col < static_cast<int>(width); ++col) {
+      const Eigen::Vector2d p = g.CellCenter(r, col);
+      if (free(p.x(), p.y())) g.Set(r, col, kFree);
+    }
+  }
+  return g;
+}
+
 bool DiscCollides(const OccupancyGrid& world, double x, double y, double radius) {
   const double res = world.resolution_m();
   const double x0 = -0.5 * world.width() * res, y0 = -0.5 * world.height() * res;

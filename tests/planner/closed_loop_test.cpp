@@ -14,17 +14,6 @@ namespace {
 
 constexpr double kRadius = 0.3;
 
-// Free where `free(x, y)` holds at the cell centre, occupied elsewhere.
-OccupancyGrid World(const std::function<bool(double, double)>& free) {
-  OccupancyGrid g = OccupancyGrid::Filled(240, 240, 0.1f, kOccupied);
-  for (int r = 0; r < 240; ++r) {
-    for (int c = 0; c < 240; ++c) {
-      const Eigen::Vector2d p = g.CellCenter(r, c);
-      if (free(p.x(), p.y())) g.Set(r, c, kFree);
-    }
-  }
-  return g;
-}
 
 struct DriveResult {
   ClosedLoopResult result;
@@ -50,7 +39,8 @@ DriveResult Drive(const OccupancyGrid& world, const PlannerConfig& cfg, const Po
 
 TEST(ClosedLoopTest, ReachesAGoalInOpenSpace) {
   // An empty walled box; goal 9 m ahead and 6 m to the left: |(9, 6)| = 10.8 m, about 5.4 s at 2 m/s.
-  const OccupancyGrid world = World([](double x, double y) { return std::fabs(x) < 11.5 && std::fabs(y) < 11.5; });
+  const OccupancyGrid world =
+      GridWorld([](double x, double y) { return std::fabs(x) < 11.5 && std::fabs(y) < 11.5; });
   const DriveResult run = Drive(world, PlannerConfig{}, {-5.0, -3.0, 0.0}, {}, {{4.0, 3.0}, std::nullopt}, 20.0);
   EXPECT_TRUE(run.result.reached);
   EXPECT_FALSE(run.result.collided);
@@ -61,7 +51,7 @@ TEST(ClosedLoopTest, PassesA1p5MetreCorridor) {
   // Start room x < -6, a corridor 1.5 m wide (y in [-0.7, 0.8), 15 cells) for x in [-6, 6], goal room
   // beyond. Wall cell centres at y = -0.75 and 0.85; the costmap's lethal distance 0.441 m leaves the
   // centre a 0.72 m band (the disc itself has 0.9 m).
-  const OccupancyGrid world = World([](double x, double y) {
+  const OccupancyGrid world = GridWorld([](double x, double y) {
     const bool start_room = x > -11.0 && x < -6.0 && std::fabs(y) < 3.0;
     const bool corridor = x >= -6.0 && x <= 6.0 && y > -0.7 && y < 0.8;
     const bool goal_room = x > 6.0 && x < 11.0 && std::fabs(y) < 3.0;
@@ -79,7 +69,7 @@ TEST(ClosedLoopTest, PassesA1p5MetreCorridor) {
 TEST(ClosedLoopTest, TakesANinetyDegreeCornerAt2MetresPerSecond) {
   // A 2 m corridor along +x (y in [-1, 1]) up to x = 7, turning left into a 2 m corridor along +y
   // (x in [5, 7]). The robot arrives at 2 m/s; the corner is in the map.
-  const OccupancyGrid world = World([](double x, double y) {
+  const OccupancyGrid world = GridWorld([](double x, double y) {
     return (x > -11.0 && x < 7.0 && std::fabs(y) < 1.0) || (x > 5.0 && x < 7.0 && y > -1.0 && y < 11.0);
   });
   const DriveResult run = Drive(world, PlannerConfig{}, {-9.0, 0.0, 0.0}, {2.0, 0.0}, {{6.0, 9.0}, std::nullopt}, 25.0);
@@ -101,7 +91,7 @@ TEST(ClosedLoopTest, TakesANinetyDegreeCornerAt2MetresPerSecond) {
 
 TEST(ClosedLoopTest, TakesTheCornerWithALevel2Subgoal) {
   // Same corner; the goal term blends G1 (corridor end, in the observed part) and G2 (around the corner).
-  const OccupancyGrid world = World([](double x, double y) {
+  const OccupancyGrid world = GridWorld([](double x, double y) {
     return (x > -11.0 && x < 7.0 && std::fabs(y) < 1.0) || (x > 5.0 && x < 7.0 && y > -1.0 && y < 11.0);
   });
   // G1 stays fixed here, and once the robot has turned it lies behind: the G2 check, made for a G1 given
@@ -118,7 +108,8 @@ TEST(ClosedLoopTest, StopsBeforeAnObstacleItCannotPass) {
   // The disc touches the wall for x > 3 - 0.3 = 2.7. For 15 s it must never touch it, and it must end
   // up in front of it rather than giving up far away. (Forward-only robot: it holds its place near the
   // wall with slow manoeuvres rather than parking exactly; see planner/README.md.)
-  const OccupancyGrid world = World([](double x, double y) { return x > -11.0 && x < 3.0 && std::fabs(y) < 1.0; });
+  const OccupancyGrid world =
+      GridWorld([](double x, double y) { return x > -11.0 && x < 3.0 && std::fabs(y) < 1.0; });
   const DriveResult run = Drive(world, PlannerConfig{}, {-8.0, 0.0, 0.0}, {2.0, 0.0}, {{6.0, 0.0}, std::nullopt}, 15.0);
   EXPECT_FALSE(run.result.collided);
   EXPECT_FALSE(run.result.reached);

@@ -13,6 +13,7 @@
 // Threading: RunClosedLoop drives one planner from the calling thread.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,11 @@
 #include "pace/planner/log_mppi.h"
 
 namespace pace::planner {
+
+// A fully known world for closed-loop runs: a width x height grid at resolution_m (robot-frame convention of
+// pace/core/grid.h), free where `free(x, y)` holds at the cell centre, occupied elsewhere.
+OccupancyGrid GridWorld(const std::function<bool(double, double)>& free, uint32_t width = 240,
+                        uint32_t height = 240, float resolution_m = 0.1f);
 
 // True when a disc of `radius` at (x, y) overlaps an occupied cell of `world` (cells outside the grid are
 // free: the simulated world is the grid).
