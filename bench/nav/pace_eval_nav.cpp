@@ -63,6 +63,9 @@ int main(int argc, char** argv) {
   app.add_option("--lethal-margin", config.episode.costmap.lethal_margin_cells,
                  "costmap lethal distance beyond the robot radius, in cells")
       ->capture_default_str();
+  app.add_option("--collision-horizon", config.episode.collision_horizon_steps,
+                 "planner steps within which a collision pays the full collision cost (0: all; planner/README.md)")
+      ->capture_default_str();
   std::string goal_metric = "geodesic";
   app.add_option("--goal-metric", goal_metric, "planner goal distance: geodesic or euclidean")
       ->check(CLI::IsMember({"geodesic", "euclidean"}))

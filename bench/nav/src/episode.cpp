@@ -33,6 +33,7 @@ Status EpisodeConfig::Validate() const {
   PACE_RETURN_IF_ERROR(CheckCount("episode.substeps", substeps, 1, 1000));
   PACE_RETURN_IF_ERROR(CheckCount("episode.level2_period_steps", level2_period_steps, 1, 1000));
   PACE_RETURN_IF_ERROR(CheckCount("episode.num_rollouts", num_rollouts, 2, 1 << 16));
+  PACE_RETURN_IF_ERROR(CheckCount("episode.collision_horizon_steps", collision_horizon_steps, 0, 100000));
   PACE_RETURN_IF_ERROR(lidar.Validate().WithPrefix("episode.lidar"));
   PACE_RETURN_IF_ERROR(level2.Validate().WithPrefix("episode.level2"));
   PACE_RETURN_IF_ERROR(oracle.Validate().WithPrefix("episode.oracle"));
@@ -78,6 +79,7 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
   pc.num_threads = 1;  // episodes run in parallel instead
   pc.limits.v_max_mps = config.max_speed_mps;
   pc.limits.omega_max_rps = config.max_yaw_rate_rps;
+  pc.cost.collision_horizon_steps = config.collision_horizon_steps;
   StatusOr<std::unique_ptr<planner::LogMppiPlanner>> made = planner::LogMppiPlanner::Create(pc);
   if (!made.ok()) return made.status().WithPrefix("episode planner");
   planner::LogMppiPlanner& mppi = **made;

@@ -276,6 +276,8 @@ nlohmann::json SettingsJson(const EvalConfig& c) {
                   {"level2_period_steps", e.level2_period_steps}, {"num_rollouts", e.num_rollouts},
                   {"max_yaw_rate_rps", e.max_yaw_rate_rps},       {"lethal_margin_cells", e.costmap.lethal_margin_cells},
                   {"goal_metric", e.goal_metric == planner::GoalMetric::kGeodesic ? "geodesic" : "euclidean"}};
+  // Only when set, so that runs from before the option still resume.
+  if (e.collision_horizon_steps != 0) j["episode"]["collision_horizon_steps"] = e.collision_horizon_steps;
   return j;
 }
 

@@ -86,6 +86,7 @@ struct EpisodeConfig {
   int level2_period_steps = 1;         // Level-2 (GT or forecast) refreshed every this many periods
   int num_rollouts = 1024;             // planner rollouts (planner default)
   planner::GoalMetric goal_metric = planner::GoalMetric::kGeodesic;  // planner goal distance (planner default)
+  int collision_horizon_steps = 0;     // planner cost.collision_horizon_steps (0: whole horizon, the default)
   bool record_trajectory = true;       // keep the poses (for the gallery)
   sim::LidarConfig lidar;              // 1440 beams, 12 m, 240 x 240 at 0.1 m
   sim::Level2Config level2;            // frontier spacing 0.5 m
