@@ -9,6 +9,7 @@ Status BatcherOptions::Validate() const {
   PACE_RETURN_IF_ERROR(CheckInRange("max_queue_delay_ms", max_queue_delay_ms, 0.0, 1000.0));
   PACE_RETURN_IF_ERROR(CheckCount("queue_capacity", queue_capacity, 1, 1 << 20));
   PACE_RETURN_IF_ERROR(CheckCount("workers", workers, 1, 64));
+  PACE_RETURN_IF_ERROR(CheckCount("warmup_rounds", warmup_rounds, 0, 100));
   return Status::Ok();
 }
 
@@ -16,8 +17,32 @@ StatusOr<std::unique_ptr<Batcher>> Batcher::Create(const BatcherOptions& options
   PACE_RETURN_IF_ERROR(options.Validate());
   if (!run) return InvalidArgumentError("batcher: no run function");
   std::unique_ptr<Batcher> b(new Batcher(options, std::move(run), metrics));
+  b->warming_ = options.workers;
   for (int i = 0; i < options.workers; ++i) b->workers_.emplace_back([p = b.get()] { p->Loop(); });
+  Status warm;
+  {
+    std::unique_lock<std::mutex> lock(b->mu_);
+    b->warm_cv_.wait(lock, [&] { return b->warming_ == 0; });
+    warm = b->warmup_status_;
+  }
+  if (!warm.ok()) return warm;  // ~Batcher joins the workers
   return b;
+}
+
+Status Batcher::Warmup() {
+  models::ForecastInput blank{
+      OccupancyGrid::Filled(kStandardGridSize, kStandardGridSize, kStandardResolutionM, kUnknown), {}};
+  for (int round = 0; round < options_.warmup_rounds; ++round) {
+    for (int size = 1; size <= options_.max_batch_size; ++size) {
+      StatusOr<std::vector<Forecast>> out = run_(std::vector<models::ForecastInput>(size, blank));
+      if (!out.ok()) return out.status().WithPrefix("batcher warm-up at batch size " + std::to_string(size));
+      if (static_cast<int>(out->size()) != size) {
+        return InternalError("batcher warm-up at batch size " + std::to_string(size) + ": model returned " +
+                             std::to_string(out->size()) + " forecasts");
+      }
+    }
+  }
+  return Status::Ok();
 }
 
 Batcher::Batcher(const BatcherOptions& options, RunFn run, Metrics* metrics)
@@ -71,6 +96,12 @@ int Batcher::depth() const {
 void Batcher::Loop() {
   const auto max_delay = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double, std::milli>(options_.max_queue_delay_ms));
+  {
+    Status warm = Warmup();
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!warm.ok() && warmup_status_.ok()) warmup_status_ = warm;
+    if (--warming_ == 0) warm_cv_.notify_all();
+  }
   std::vector<BatchItem> batch;
   batch.reserve(options_.max_batch_size);
   for (;;) {

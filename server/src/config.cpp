@@ -19,6 +19,7 @@ Status ServerConfig::Validate() const {
   PACE_RETURN_IF_ERROR(CheckCount("queue_capacity", queue_capacity, 1, 1 << 20));
   PACE_RETURN_IF_ERROR(CheckCount("intra_op_threads", intra_op_threads, 1, 256));
   PACE_RETURN_IF_ERROR(CheckCount("inference_workers", inference_workers, 1, 64));
+  PACE_RETURN_IF_ERROR(CheckCount("warmup_rounds", warmup_rounds, 0, 100));
   // A standard forecast request is about 58 KB; 64 KB is the smallest limit that admits one.
   PACE_RETURN_IF_ERROR(CheckCount("max_message_bytes", max_message_bytes, 64 * 1024, 1LL << 30));
   PACE_RETURN_IF_ERROR(CheckInRange("shutdown_grace_s", shutdown_grace_s, 0.0, 600.0));

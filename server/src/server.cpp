@@ -190,6 +190,7 @@ struct PaceServer::Impl {
       bo.max_queue_delay_ms = shared.config.max_queue_delay_ms;
       bo.queue_capacity = shared.config.queue_capacity;
       bo.workers = shared.config.inference_workers;
+      bo.warmup_rounds = shared.config.warmup_rounds;
       models::ForecasterRuntime* runtime = rt->get();
       auto b = Batcher::Create(
           bo, [runtime](const std::vector<models::ForecastInput>& in) { return runtime->Run(in); }, &shared.metrics);

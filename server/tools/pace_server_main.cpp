@@ -34,6 +34,9 @@ int main(int argc, char** argv) {
   app.add_option("--inference-workers", config.inference_workers,
                  "batches computed at once, each with --threads threads (2 workers x 1 thread suits 2 cores)")
       ->capture_default_str();
+  app.add_option("--warmup-rounds", config.warmup_rounds,
+                 "before readiness, each worker runs every batch size 1..--max-batch-size this many times")
+      ->capture_default_str();
   app.add_option("--max-message-bytes", config.max_message_bytes, "largest request accepted")->capture_default_str();
   app.add_option("--shutdown-grace-s", config.shutdown_grace_s, "time for in-flight work on SIGTERM")
       ->capture_default_str();

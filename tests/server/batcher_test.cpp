@@ -6,6 +6,9 @@
 #include <atomic>
 #include <condition_variable>
 #include <future>
+#include <map>
+#include <mutex>
+#include <thread>
 
 namespace pace::server {
 namespace {
@@ -225,6 +228,59 @@ TEST(BatcherTest, TwoWorkersComputeTwoBatchesAtOnce) {
   (*b)->Shutdown();
   o.workers = 0;
   EXPECT_EQ(Batcher::Create(o, run, nullptr).status().message(), "workers = 0 must be in 1..64");
+}
+
+// Warm-up: with 2 workers, max batch 3 and 2 rounds, Create returns after exactly 2 x 3 x 2 = 12 passes,
+// each worker (not the calling thread) running the sizes 1, 2, 3, 1, 2, 3 in that order.
+TEST(BatcherTest, WarmupRunsEveryBatchSizeOnEveryWorkerBeforeCreateReturns) {
+  auto rt = LoadRuntime();
+  ASSERT_NE(rt, nullptr);
+  std::mutex mu;
+  std::map<std::thread::id, std::vector<int>> sizes;
+  auto run = [&](const std::vector<models::ForecastInput>& in) {
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      sizes[std::this_thread::get_id()].push_back(static_cast<int>(in.size()));
+    }
+    return rt->Run(in);
+  };
+  BatcherOptions o;
+  o.max_batch_size = 3;
+  o.workers = 2;
+  o.warmup_rounds = 2;
+  auto b = Batcher::Create(o, run, nullptr);
+  ASSERT_TRUE(b.ok()) << b.status().ToString();
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    ASSERT_EQ(sizes.size(), 2u);
+    EXPECT_EQ(sizes.count(std::this_thread::get_id()), 0u);
+    for (const auto& [id, seq] : sizes) EXPECT_EQ(seq, (std::vector<int>{1, 2, 3, 1, 2, 3}));
+  }
+  std::atomic<int> ok{0};
+  SubmitCounted(**b, 1, ok);
+  EXPECT_TRUE((*b)->Drain(Clock::now() + std::chrono::seconds(120)));
+  EXPECT_EQ(ok.load(), 1);
+  std::lock_guard<std::mutex> lock(mu);
+  int passes = 0;
+  for (const auto& [id, seq] : sizes) passes += static_cast<int>(seq.size());
+  EXPECT_EQ(passes, 13);  // the 12 warm-up passes and the one request
+}
+
+TEST(BatcherTest, FailedWarmupFailsCreateWithTheModelsError) {
+  BatcherOptions o;
+  o.max_batch_size = 2;
+  o.workers = 2;
+  o.warmup_rounds = 1;
+  auto b = Batcher::Create(
+      o, [](const auto&) { return StatusOr<std::vector<Forecast>>(InternalError("out of memory")); }, nullptr);
+  EXPECT_EQ(b.status().code(), StatusCode::kInternal);
+  EXPECT_EQ(b.status().message(), "batcher warm-up at batch size 1: out of memory");
+  o.warmup_rounds = 101;
+  EXPECT_EQ(Batcher::Create(o, [](const auto& in) { return StatusOr<std::vector<Forecast>>(
+                                                        std::vector<Forecast>(in.size())); }, nullptr)
+                .status()
+                .message(),
+            "warmup_rounds = 101 must be in 0..100");
 }
 
 TEST(BatcherTest, BadOptions) {

@@ -7,6 +7,8 @@
 // or whose caller cancelled while it waited is answered without being computed.
 //
 //   auto batcher = Batcher::Create(options, [&](const auto& batch) { return runtime->Run(batch); }, &metrics);
+//   (with options.warmup_rounds > 0, Create returns once every worker has run every batch size, or the
+//   warm-up's error)
 //   Status accepted = (*batcher)->Submit(std::move(item));   // item.done runs later, exactly once
 //
 // Threading: Submit() from any thread. `done` callbacks run on the worker thread and must not block.
@@ -37,6 +39,11 @@ struct BatcherOptions {
   // Batches computed at once, each on its own worker thread (Triton's instance count). On a 2-core CPU
   // two single-threaded forward passes outrun one two-threaded pass; see bench/README.md.
   int workers = 1;
+  // Before Create() returns, every worker runs each batch size 1..max_batch_size this many times on a blank
+  // standard input, on its own thread (not counted in the metrics). The first passes at a new batch size
+  // are slow (TorchScript's profiling executor specialises the graph, oneDNN builds its kernels for the
+  // shape); without this they land on the first callers. bench/README.md measures the effect.
+  int warmup_rounds = 0;
 
   Status Validate() const;
 };
@@ -73,6 +80,7 @@ class Batcher {
  private:
   Batcher(const BatcherOptions& options, RunFn run, Metrics* metrics);
   void Loop();
+  Status Warmup();
   void RunBatch(std::vector<BatchItem>& batch);
 
   const BatcherOptions options_;
@@ -87,6 +95,9 @@ class Batcher {
   std::condition_variable idle_cv_;
   std::mutex join_mu_;  // serialises joining the workers
   std::vector<std::thread> workers_;
+  int warming_ = 0;           // workers still warming up (guarded by mu_)
+  Status warmup_status_;      // the first failed warm-up pass (guarded by mu_)
+  std::condition_variable warm_cv_;
 };
 
 }  // namespace pace::server
