@@ -3,6 +3,10 @@
 #include <ATen/Parallel.h>
 #include <torch/script.h>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -29,6 +33,16 @@ Status RuntimeOptions::Validate() const {
   PACE_RETURN_IF_ERROR(CheckCount("warmup_batches", warmup_batches, 0, 100));
   PACE_RETURN_IF_ERROR(CheckCount("max_forward_batch", max_forward_batch, 0, ForecasterRuntime::kMaxBatch));
   return Status::Ok();
+}
+
+bool ConfigureAllocatorForInference() {
+#if defined(__GLIBC__)
+  const bool mmap_ok = mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024) == 1;
+  const bool trim_ok = mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024) == 1;
+  return mmap_ok && trim_ok;
+#else
+  return false;
+#endif
 }
 
 bool CpuHasBf16() {
@@ -102,6 +116,7 @@ StatusOr<std::unique_ptr<ForecasterRuntime>> ForecasterRuntime::Load(const Runti
   const fs::path ts = dir / (bf16 ? "forecaster_bf16.ts" : "forecaster.ts");
   info.precision = bf16 ? "bf16" : "fp32";
 
+  if (options.configure_allocator) ConfigureAllocatorForInference();
   auto impl = std::make_unique<Impl>();
   impl->with_confidence = options.with_confidence;
   impl->max_forward_batch = options.max_forward_batch;

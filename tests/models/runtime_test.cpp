@@ -142,6 +142,16 @@ TEST(RuntimeTest, Bf16AgreesWithFp32OnTheSubgoal) {
   EXPECT_NEAR((*out)[0].subgoal_confidence, peaks[2], 0.05);
 }
 
+// glibc accepts both settings (an mmap threshold above its 32 MB maximum would be refused); sanitizer
+// runtimes replace malloc and refuse mallopt.
+TEST(RuntimeTest, AllocatorSettingsAreAccepted) {
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
+  EXPECT_TRUE(ConfigureAllocatorForInference());
+#else
+  GTEST_SKIP() << "not glibc malloc";
+#endif
+}
+
 TEST(RuntimeTest, BadInputsGiveClearErrors) {
   auto rt = LoadFixture(Precision::kFloat32);
   ASSERT_NE(rt, nullptr);

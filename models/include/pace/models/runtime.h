@@ -43,9 +43,19 @@ struct RuntimeOptions {
   // calling thread runs its own pass concurrently (TorchScript inference is re-entrant); meant for
   // intra_op_threads = 1 with one caller per core, as the server's batcher workers do.
   bool concurrent_runs = false;
+  // Process-wide glibc malloc settings for inference (see ConfigureAllocatorForInference).
+  bool configure_allocator = true;
 
   Status Validate() const;
 };
+
+// Keeps the forward pass's large activation buffers in the heap between passes: glibc's mmap threshold
+// fixed at 32 MB (its maximum) and the trim threshold at 256 MB. With glibc's defaults the threshold
+// adapts to the allocation history, and in some processes every pass mmaps and page-faults its
+// multi-megabyte tensors afresh: pace_models_bench measured the bf16 serving graph 1.9-2.6x slower that
+// way (models/README.md, "Serving graph"). The price is that freed activations stay mapped (bounded by
+// the peak of one pass per worker). Returns false where the C library refused or is not glibc.
+bool ConfigureAllocatorForInference();
 
 struct ModelInfo {
   std::string name;           // e.g. "compact"
