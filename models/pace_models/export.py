@@ -16,6 +16,7 @@ import json
 import math
 import os
 import sys
+import warnings
 
 import numpy as np
 import torch
@@ -81,32 +82,41 @@ def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
     torch.save({"model": half, "config": cfg.to_json(), "encoding": encoding_layout(),
                 "data_manifest_sha256": data_hash}, os.path.join(out, "weights.pt"))
 
-    # channels_last weights let oneDNN pick its fast convolution kernels (measured 1.4x on fp32).
-    serving = networks.ExportedForecaster(model.to(memory_format=torch.channels_last)).eval()
+    # The serving graphs (networks.ServingForecaster): channels-last weights let oneDNN pick its fast
+    # convolution kernels (measured 1.4x on fp32); the bf16 variant, for CPUs with AVX-512 BF16 / AMX, holds
+    # bf16 weights and activations with fp32 outputs and no autocast casts in the graph.
+    reference = networks.ExportedForecaster(model).eval()
     example = (torch.zeros(1, networks.GRID, networks.GRID, dtype=torch.int8), torch.zeros(1, encoding.ENCODING_SIZE))
-    with torch.no_grad():
-        traced = torch.jit.trace(serving, example, check_trace=False)
-        frozen = torch.jit.freeze(traced)
-    frozen.save(os.path.join(out, "forecaster.ts"))
-    # A bf16 variant for CPUs with AVX-512 BF16 / AMX: weights and activations in bf16, outputs in fp32.
-    # Traced under CPU autocast, which records its casts in the graph (pure-bf16 weights hit a libtorch 1.13
-    # ConvTranspose2d bug; autocast keeps that op's inputs consistent).
-    with torch.no_grad(), torch.autocast(device_type="cpu", dtype=torch.bfloat16):
-        frozen_bf16 = torch.jit.freeze(torch.jit.trace(serving, example, check_trace=False))
-    frozen_bf16.save(os.path.join(out, "forecaster_bf16.ts"))
+    graphs = {"forecaster.ts": torch.float32, "forecaster_bf16.ts": torch.bfloat16}
+    for file, dtype in graphs.items():
+        serving = networks.ServingForecaster(model, dtype).eval()
+        # film_channels_last branches on layer shapes, which are fixed for every layer of the 240 x 240
+        # network (only the batch dimension varies, and it stays symbolic): the tracer's warnings about
+        # those branches do not apply.
+        with torch.no_grad(), warnings.catch_warnings():
+            warnings.simplefilter("ignore", torch.jit.TracerWarning)
+            frozen = torch.jit.freeze(torch.jit.trace(serving, example, check_trace=False))
+        frozen.save(os.path.join(out, file))
 
-    # Check the saved graph against eager on a batch of 2 (also proves the batch dimension is free).
+    # Check the saved graphs against the eager reference on a batch of 2 (also proves the batch dimension is
+    # free): fp32 to float precision; bf16 (8 bits of mantissa) within a bound on the heatmap and the classes.
     rng = np.random.default_rng(0)
     l1 = torch.from_numpy(rng.integers(-1, 2, size=(2, networks.GRID, networks.GRID)).astype(np.int8))
     enc = torch.from_numpy(encoding.encode_batch(np.array([[[3, 2, 1], [0, 0, 0], [0, 0, 0]],
                                                            [[2, 4, 3], [1, 6, 2], [0, 0, 0]]])))
-    loaded = torch.jit.load(os.path.join(out, "forecaster.ts"))
     with torch.no_grad():
-        a = serving(l1, enc)
-        b = loaded(l1, enc)
-    max_diff = max(float((x.float() - y.float()).abs().max()) for x, y in zip(a[1:], b[1:]))
-    if max_diff > 1e-4:
-        raise RuntimeError(f"exported graph differs from eager by {max_diff}")
+        want = reference(l1, enc)
+        for file, dtype in graphs.items():
+            got = torch.jit.load(os.path.join(out, file))(l1, enc)
+            heat_diff = float((got[2] - want[2]).abs().max())
+            class_agree = float((got[0] == want[0]).float().mean())
+            if dtype == torch.float32:
+                max_diff = max(float((x.float() - y.float()).abs().max()) for x, y in zip(want[1:], got[1:]))
+                if max_diff > 1e-4:
+                    raise RuntimeError(f"{file} differs from eager by {max_diff}")
+            elif heat_diff > 0.02 or class_agree < 0.99:
+                raise RuntimeError(f"{file}: heatmap differs from eager by {heat_diff}, classes agree on "
+                                   f"{class_agree:.4f} of the cells")
 
     meta = {
         "name": name, "version": str(version), "model_version": f"{name}/{version}",

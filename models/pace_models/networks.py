@@ -13,6 +13,7 @@ Two configurations share this code (see CONFIGS):
 
 Class channels everywhere: 0 = unknown (-1), 1 = free (0), 2 = occupied (1), i.e. channel = cell value + 1.
 """
+import copy
 import dataclasses
 import json
 
@@ -69,6 +70,7 @@ class FiLM(nn.Module):
     """Feature-wise linear modulation (Perez et al. 2018): x * (1 + gamma(e)) + beta(e), per channel.
 
     Initialised to the identity (gamma = beta = 0), so conditioning is learned from a working U-Net.
+    With `serving` set (ServingForecaster), the same affine map is computed by film_channels_last.
     """
 
     def __init__(self, embed_dim, channels):
@@ -76,10 +78,35 @@ class FiLM(nn.Module):
         self.proj = nn.Linear(embed_dim, 2 * channels)
         nn.init.zeros_(self.proj.weight)
         nn.init.zeros_(self.proj.bias)
+        self.serving = False
 
     def forward(self, x, emb):
+        if self.serving:
+            gamma, beta = self.proj(emb).chunk(2, dim=1)
+            return film_channels_last(x, gamma, beta)
         gamma, beta = self.proj(emb).unsqueeze(-1).unsqueeze(-1).chunk(2, dim=1)
         return x * (1.0 + gamma) + beta
+
+
+def film_channels_last(x, gamma, beta, min_run=64):
+    """x * (1 + gamma) + beta per (sample, channel), for a channels-last x (B, C, H, W); gamma, beta (B, C).
+
+    The same values as FiLM's broadcast (one rounding instead of two, via addcmul), computed on a view whose
+    innermost run is at least `min_run` elements: k adjacent pixels side by side, gamma and beta tiled k
+    times. torch 1.13's CPU kernels fall off their vector path when a broadcast's innermost run is shorter
+    than a vector register (16 channels of bf16), which made the 16-channel FiLMs 8x slower than this
+    (models/README.md, "Serving graph").
+    """
+    _, c, h, w = x.shape
+    k = 1
+    while k * c < min_run and w % (2 * k) == 0:
+        k *= 2
+    if k == 1:
+        return torch.addcmul(beta[:, :, None, None], x, 1.0 + gamma[:, :, None, None])
+    xv = x.permute(0, 2, 3, 1).reshape(-1, h, w // k, k * c)
+    scale = (1.0 + gamma).repeat(1, k).reshape(-1, 1, 1, k * c)
+    shift = beta.repeat(1, k).reshape(-1, 1, 1, k * c)
+    return torch.addcmul(shift, xv, scale).reshape(-1, h, w, c).permute(0, 3, 1, 2)
 
 
 class ConvBlock(nn.Module):
@@ -219,6 +246,43 @@ class ExportedForecaster(nn.Module):
     def forward(self, level1, enc):
         map_logits, heat_logits = self.model(one_hot_grid(level1), enc)
         probs = torch.softmax(map_logits.float(), dim=1)
+        conf, cls = probs.max(dim=1)
+        return (cls - 1).to(torch.int8), conf, torch.sigmoid(heat_logits.float())
+
+
+class ServingForecaster(nn.Module):
+    """The graph export traces: ExportedForecaster's contract and math, arranged for CPU inference.
+
+    - Weights and activations in `dtype` (float32 or bfloat16; softmax, confidence and heatmap in float32),
+      channels-last, with no autocast casts in the graph.
+    - The padded one-hot input is built from the int8 grid padded with -1 (unknown), which equals
+      Forecaster._pad of one_hot_grid for cells in {-1, 0, 1} (the runtime admits no others).
+    - FiLM through film_channels_last.
+    tests/models compare it with ExportedForecaster; models/README.md, "Serving graph", has the timings.
+    """
+
+    def __init__(self, model: Forecaster, dtype=torch.float32):
+        super().__init__()
+        self.model = copy.deepcopy(model).to(dtype).to(memory_format=torch.channels_last).eval()
+        for m in self.model.modules():
+            if isinstance(m, FiLM):
+                m.serving = True
+        self.dtype = dtype
+
+    def forward(self, level1, enc):
+        f = self.model
+        p = f.pad
+        e = enc.to(self.dtype)
+        cells = F.pad(level1, (p, p, p, p), value=-1) if p else level1
+        x = torch.stack([cells == -1, cells == 0, cells == 1], dim=1).to(self.dtype)
+        map_logits = f._crop(f.map_net(x, e))
+        probs = torch.softmax(map_logits.float(), dim=1)
+        if p:
+            # Forecaster._pad(probs, unknown_fill=True): the border is unknown with probability 1.
+            q = torch.cat([F.pad(probs[:, :1], (p, p, p, p), value=1.0), F.pad(probs[:, 1:], (p, p, p, p))], dim=1)
+        else:
+            q = probs
+        heat_logits = f._crop(f.subgoal_net(q.to(self.dtype), e))[:, 0]
         conf, cls = probs.max(dim=1)
         return (cls - 1).to(torch.int8), conf, torch.sigmoid(heat_logits.float())
 

@@ -6,6 +6,11 @@ add_test(NAME python.encoding
          COMMAND ${PACE_PYTHON} -m unittest -v tests.models.test_encoding
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(python.encoding PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_SOURCE_DIR}/models")
+# The serving graph export traces equals the reference graph (fp32) and stays close in bf16.
+add_test(NAME python.serving_graph
+         COMMAND ${PACE_PYTHON} -m unittest -v tests.models.test_serving_graph
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(python.serving_graph PROPERTIES TIMEOUT 300)
 
 if(PACE_BUILD_MODELS)
   # Export round trip: Python exports a random model with golden outputs, the C++ runtime must agree.
