@@ -35,7 +35,7 @@ struct ServerConfig {
   int inference_workers = 2;                       // batches computed at once (each with intra_op_threads)
   // Before readiness, every worker runs every batch size 1..max_batch_size this many times (BatcherOptions).
   int warmup_rounds = 3;
-  // Defaults measured on 2 cores (bench/README.md): 2 workers x 1 thread at max batch 2 serve 1.55-1.60x the
+  // Defaults measured on 2 cores (bench/README.md): 2 workers x 1 thread at max batch 2 serve 1.54-1.66x the
   // requests/s of one 2-thread worker at batch 1; one 2-thread worker has the lowest latency for one caller.
   int64_t max_message_bytes = 4 * 1024 * 1024;     // larger requests are refused by gRPC
   double shutdown_grace_s = 5.0;                   // time allowed for in-flight work on SIGTERM
