@@ -36,6 +36,10 @@ Status PlannerConfig::Validate() const {
   }
   PACE_RETURN_IF_ERROR(CheckCount("planner.num_threads", num_threads, 1, 256));
   PACE_RETURN_IF_ERROR(CheckCount("planner.fallback_steps", fallback_steps, 0, horizon_steps));
+  PACE_RETURN_IF_ERROR(CheckCount("planner.stall_after_steps", stall_after_steps, 0, 100000));
+  PACE_RETURN_IF_ERROR(CheckInRange("planner.stall_speed_mps", stall_speed_mps, 0.0, 100.0));
+  PACE_RETURN_IF_ERROR(CheckCount("planner.stall_horizon_steps", stall_horizon_steps, 1, horizon_steps));
+  PACE_RETURN_IF_ERROR(CheckCount("planner.stall_hold_steps", stall_hold_steps, 1, 100000));
   PACE_RETURN_IF_ERROR(noise.Validate("planner.noise"));
   PACE_RETURN_IF_ERROR(limits.Validate("planner.limits"));
   PACE_RETURN_IF_ERROR(cost.Validate("planner.cost"));
@@ -108,6 +112,9 @@ void LogMppiPlanner::Reset() {
   u_w_.setZero();
   iteration_ = 0;
   cold_ = true;
+  stalled_calls_ = 0;
+  stall_hold_left_ = 0;
+  last_free_rollouts_ = -1;
 }
 
 void LogMppiPlanner::RolloutTask(void* ctx, int task) {
@@ -161,7 +168,7 @@ void LogMppiPlanner::RolloutRows(int k0, int k1) {
     FindArrival(goals_, config_.cost, x_, y_, k0, k1, arrival_);
     arrival = &arrival_;
   }
-  AddObstacleCost(*costmap_, config_.cost, dt, x_, y_, k0, k1, costs_, first_collision_, arrival,
+  AddObstacleCost(*costmap_, active_cost_, dt, x_, y_, k0, k1, costs_, first_collision_, arrival,
                   lethal_start_ ? &lethal_start_value_ : nullptr);
   if (config_.goal_metric == GoalMetric::kGeodesic) {
     AddGoalCost(goal_field_, config_.cost, dt, x_, y_, first_collision_, k0, k1, costs_, reached_, arrival);
@@ -296,6 +303,28 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
       result->g2_used = false;
     }
   }
+  // Stall recovery (PlannerConfig): count calls with the robot (nearly) stopped away from a final goal.
+  active_cost_ = config_.cost;
+  result->stall_recovery = false;
+  if (config_.stall_after_steps > 0) {
+    const double tol = 2.0 * config_.cost.goal_tolerance_m;
+    const bool parked = goals_.final_goal && std::hypot(goals_.final_x() - state.pose.x,
+                                                        goals_.final_y() - state.pose.y) <= tol;
+    const bool slow = std::abs(state.velocity.v) < config_.stall_speed_mps;
+    stalled_calls_ = slow && !parked ? stalled_calls_ + 1 : 0;
+    const bool hemmed_in = last_free_rollouts_ >= 0 && last_free_rollouts_ < config_.stall_free_rollouts && !parked;
+    if (stalled_calls_ >= config_.stall_after_steps || hemmed_in) {
+      stall_hold_left_ = config_.stall_hold_steps;
+      stalled_calls_ = 0;
+    }
+    if (stall_hold_left_ > 0) {
+      --stall_hold_left_;
+      const int h = config_.cost.collision_horizon_steps;
+      active_cost_.collision_horizon_steps = h > 0 ? std::min(h, config_.stall_horizon_steps)
+                                                   : config_.stall_horizon_steps;
+      result->stall_recovery = true;
+    }
+  }
   for (int i = 0; i < config_.iterations_per_plan; ++i) Iterate();
 
   const int n = config_.horizon_steps;
@@ -320,6 +349,7 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
   result->trajectory_collision_step = collision;
   result->min_cost = costs_.minCoeff();
   result->collision_free_rollouts = static_cast<int>((first_collision_ == n).count());
+  last_free_rollouts_ = result->collision_free_rollouts;
   result->effective_samples = 1.0 / static_cast<double>(weights_.square().sum());
 
   // Warm start: drop the control being applied, repeat the last one.

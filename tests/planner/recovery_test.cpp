@@ -140,5 +140,92 @@ TEST(RecoveryTest, OnALethalCellTheRobotBacksAwayAndGoes) {
   EXPECT_TRUE(reached) << "ended at " << s.pose.x << ", " << s.pose.y;
 }
 
+// Stall recovery (PlannerConfig::stall_*): the counting rule, by hand. The state passed in is never
+// advanced, so the robot "stays" slow for as many calls as the test makes.
+PlannerConfig StallConfig() {
+  PlannerConfig cfg = Config(true, true);
+  cfg.num_rollouts = 256;
+  cfg.stall_free_rollouts = 0;  // speed rule only
+  return cfg;
+}
+
+Costmap Open() {
+  return *Costmap::FromGrids(OccupancyGrid::Filled(240, 240, 0.1f, kFree), nullptr, LidarCostmap());
+}
+
+// stall_after_steps = 20: calls 1..19 at v = 0 count up, call 20 turns recovery on for stall_hold_steps =
+// 30 calls (20..49) even once the robot moves again from call 21; call 50 is back to normal.
+TEST(StallRecoveryTest, TwentySlowCallsTurnItOnForThirtyCalls) {
+  const Costmap map = Open();
+  const Subgoals goals{{8.0, 0.0}, std::nullopt};
+  auto p = LogMppiPlanner::Create(StallConfig());
+  ASSERT_TRUE(p.ok());
+  PlanResult r;
+  for (int call = 1; call <= 55; ++call) {
+    const double v = call <= 20 ? 0.0 : 1.0;
+    ASSERT_TRUE((*p)->Plan({{0.0, 0.0, 0.0}, {v, 0.0}}, map, goals, &r).ok());
+    EXPECT_EQ(r.stall_recovery, call >= 20 && call <= 49) << "call " << call;
+  }
+  (*p)->Reset();  // forgets the count
+  for (int call = 1; call <= 19; ++call) {
+    ASSERT_TRUE((*p)->Plan({{0.0, 0.0, 0.0}, {0.0, 0.0}}, map, goals, &r).ok());
+    EXPECT_FALSE(r.stall_recovery) << "after Reset, call " << call;
+  }
+}
+
+// Standing within 2 goal tolerances (0.6 m with the default 0.3) of a final goal is parking, not a stall;
+// 0.7 m away it is a stall again.
+TEST(StallRecoveryTest, ParkedAtTheFinalGoalIsNoStall) {
+  const Costmap map = Open();
+  const Subgoals goals{{0.5, 0.0}, std::nullopt, true};
+  auto p = LogMppiPlanner::Create(StallConfig());
+  ASSERT_TRUE(p.ok());
+  PlanResult r;
+  for (int call = 1; call <= 40; ++call) {
+    ASSERT_TRUE((*p)->Plan({{0.0, 0.0, 0.0}, {0.0, 0.0}}, map, goals, &r).ok());
+    EXPECT_FALSE(r.stall_recovery) << "call " << call;
+  }
+  const Subgoals farther{{0.7, 0.0}, std::nullopt, true};
+  for (int call = 1; call <= 20; ++call) {
+    ASSERT_TRUE((*p)->Plan({{0.0, 0.0, 0.0}, {0.0, 0.0}}, map, farther, &r).ok());
+    EXPECT_EQ(r.stall_recovery, call == 20) << "0.7 m away, call " << call;
+  }
+}
+
+// Hemmed in: walls 0.6 m from the robot on all four sides (a 1.2 m box whose lethal zone leaves a 0.5 m
+// square). Every rollout that moves more than about 0.25 m hits; only the stop row, the turn-in-place
+// rows and samples that barely move are free, far fewer than 100 of 256. So with stall_free_rollouts =
+// 100 the second call is in recovery although the robot reports 1 m/s (no speed stall).
+TEST(StallRecoveryTest, FewFreeRolloutsTurnItOn) {
+  OccupancyGrid g = OccupancyGrid::Filled(240, 240, 0.1f, kFree);
+  for (int i = 114; i <= 126; ++i) {
+    g.Set(114, i, kOccupied);
+    g.Set(126, i, kOccupied);
+    g.Set(i, 114, kOccupied);
+    g.Set(i, 126, kOccupied);
+  }
+  const Costmap map = *Costmap::FromGrids(g, nullptr, LidarCostmap());
+  PlannerConfig cfg = StallConfig();
+  cfg.stall_free_rollouts = 100;
+  auto p = LogMppiPlanner::Create(cfg);
+  ASSERT_TRUE(p.ok());
+  const Subgoals goals{{5.0, 0.0}, std::nullopt};
+  PlanResult r;
+  ASSERT_TRUE((*p)->Plan({{0.0, 0.0, 0.0}, {1.0, 0.0}}, map, goals, &r).ok());
+  EXPECT_FALSE(r.stall_recovery);  // nothing counted yet
+  EXPECT_LT(r.collision_free_rollouts, 100);
+  ASSERT_TRUE((*p)->Plan({{0.0, 0.0, 0.0}, {1.0, 0.0}}, map, goals, &r).ok());
+  EXPECT_TRUE(r.stall_recovery);
+}
+
+TEST(StallRecoveryTest, BadSettingsNameTheField) {
+  PlannerConfig cfg;
+  cfg.stall_horizon_steps = 0;
+  EXPECT_EQ(LogMppiPlanner::Create(cfg).status().message(), "planner.stall_horizon_steps = 0 must be in 1..100");
+  cfg = PlannerConfig();
+  cfg.stall_speed_mps = -1.0;
+  EXPECT_NE(LogMppiPlanner::Create(cfg).status().message().find("planner.stall_speed_mps"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace pace::planner

@@ -93,6 +93,19 @@ struct PlannerConfig {
   // 10 s horizon most rollouts meet a wall somewhere, and replacing U for those made the robot creep.
   bool safe_fallback = true;
   int fallback_steps = 10;  // 1 s at dt 0.1: 3 m at 3 m/s
+  // Stall recovery (planner/README.md, "Recovery"): after stall_after_steps consecutive calls with the
+  // robot slower than stall_speed_mps (and not parked within 2 goal tolerances of a final goal), the next
+  // stall_hold_steps calls charge collisions as cost.collision_horizon_steps = stall_horizon_steps does:
+  // in full only within the first 3 s. Why: in a tight turn every moving rollout meets a wall somewhere in
+  // the 10 s horizon, standing still is the only collision-free rollout, and the robot never leaves. 0
+  // disables. PlanResult::stall_recovery says when it is on.
+  int stall_after_steps = 20;       // 2 s at dt 0.1
+  double stall_speed_mps = 0.1;
+  int stall_horizon_steps = 30;     // 3 s
+  int stall_hold_steps = 30;        // 3 s
+  // Also a stall: the previous call found fewer than this many collision-free rollouts (a corridor where
+  // nearly every rollout meets a wall within 10 s). 0: speed only.
+  int stall_free_rollouts = 16;
 
   Status Validate() const;
 };
@@ -113,6 +126,7 @@ struct PlanResult {
   int trajectory_collision_step = -1;  // first step of `trajectory` on a lethal cell, -1 when none
   bool g2_used = false;                // a G2 was given and passed the check (PlannerConfig::check_g2)
   int fallback_rollout = -1;  // the sampled rollout that replaced U (PlannerConfig::safe_fallback), -1: none
+  bool stall_recovery = false;  // this call used the stall-recovery collision horizon (PlannerConfig)
 };
 
 // Turn-in-place lengths of the recovery rollouts, in steps (0.2 .. 3.2 rad at 2 rad/s and 0.1 s).
@@ -168,6 +182,10 @@ class LogMppiPlanner {
   PlannerState state_;
   bool lethal_start_ = false;        // this call's robot stands on a lethal cell
   LethalStart lethal_start_value_;   // its position and cost (AddObstacleCost's `start`)
+  int stalled_calls_ = 0;            // consecutive calls below stall_speed_mps (stall recovery)
+  int stall_hold_left_ = 0;          // calls left with the stall-recovery horizon
+  int last_free_rollouts_ = -1;      // collision-free rollouts of the previous call, -1: none yet
+  CostWeights active_cost_;          // config_.cost, with the stall-recovery horizon when it is on
   GoalGeometry goals_;
   GoalField goal_field_;  // recomputed once per Plan() when goal_metric == kGeodesic
 
