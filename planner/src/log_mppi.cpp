@@ -40,6 +40,7 @@ Status PlannerConfig::Validate() const {
   PACE_RETURN_IF_ERROR(CheckInRange("planner.stall_speed_mps", stall_speed_mps, 0.0, 100.0));
   PACE_RETURN_IF_ERROR(CheckCount("planner.stall_horizon_steps", stall_horizon_steps, 1, horizon_steps));
   PACE_RETURN_IF_ERROR(CheckCount("planner.stall_hold_steps", stall_hold_steps, 1, 100000));
+  PACE_RETURN_IF_ERROR(CheckCount("planner.stall_free_rollouts", stall_free_rollouts, 0, num_rollouts));
   PACE_RETURN_IF_ERROR(noise.Validate("planner.noise"));
   PACE_RETURN_IF_ERROR(limits.Validate("planner.limits"));
   PACE_RETURN_IF_ERROR(cost.Validate("planner.cost"));
@@ -312,7 +313,8 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
                                                         goals_.final_y() - state.pose.y) <= tol;
     const bool slow = std::abs(state.velocity.v) < config_.stall_speed_mps;
     stalled_calls_ = slow && !parked ? stalled_calls_ + 1 : 0;
-    const bool hemmed_in = last_free_rollouts_ >= 0 && last_free_rollouts_ < config_.stall_free_rollouts && !parked;
+    const bool hemmed_in =
+        last_free_rollouts_ >= 0 && last_free_rollouts_ < config_.stall_free_rollouts && !parked;
     if (stalled_calls_ >= config_.stall_after_steps || hemmed_in) {
       stall_hold_left_ = config_.stall_hold_steps;
       stalled_calls_ = 0;

@@ -180,6 +180,9 @@ struct PaceServer::Impl {
     opts.model_dir = shared.config.model_path;
     opts.intra_op_threads = shared.config.intra_op_threads;
     opts.concurrent_runs = shared.config.inference_workers > 1;
+    // The batcher's workers warm up every batch size on their own threads (BatcherOptions::warmup_rounds);
+    // the runtime's own batch-1 warm-up on this thread would only repeat part of it.
+    if (shared.config.warmup_rounds > 0) opts.warmup_batches = 0;
     spdlog::info("loading model from {}", opts.model_dir);
     StatusOr<std::unique_ptr<models::ForecasterRuntime>> rt = models::ForecasterRuntime::Load(opts);
     std::unique_ptr<Batcher> batcher;

@@ -219,12 +219,16 @@ TEST(StallRecoveryTest, FewFreeRolloutsTurnItOn) {
 }
 
 TEST(StallRecoveryTest, BadSettingsNameTheField) {
+  const auto message = [](const PlannerConfig& c) { return LogMppiPlanner::Create(c).status().message(); };
   PlannerConfig cfg;
   cfg.stall_horizon_steps = 0;
-  EXPECT_EQ(LogMppiPlanner::Create(cfg).status().message(), "planner.stall_horizon_steps = 0 must be in 1..100");
+  EXPECT_EQ(message(cfg), "planner.stall_horizon_steps = 0 must be in 1..100");
   cfg = PlannerConfig();
   cfg.stall_speed_mps = -1.0;
-  EXPECT_NE(LogMppiPlanner::Create(cfg).status().message().find("planner.stall_speed_mps"), std::string::npos);
+  EXPECT_NE(message(cfg).find("planner.stall_speed_mps"), std::string::npos);
+  cfg = PlannerConfig();
+  cfg.stall_free_rollouts = cfg.num_rollouts + 1;
+  EXPECT_EQ(message(cfg), "planner.stall_free_rollouts = 1025 must be in 0..1024");
 }
 
 }  // namespace

@@ -271,16 +271,14 @@ TEST(BatcherTest, FailedWarmupFailsCreateWithTheModelsError) {
   o.max_batch_size = 2;
   o.workers = 2;
   o.warmup_rounds = 1;
-  auto b = Batcher::Create(
-      o, [](const auto&) { return StatusOr<std::vector<Forecast>>(InternalError("out of memory")); }, nullptr);
+  using Result = StatusOr<std::vector<Forecast>>;
+  const auto out_of_memory = [](const auto&) { return Result(InternalError("out of memory")); };
+  auto b = Batcher::Create(o, out_of_memory, nullptr);
   EXPECT_EQ(b.status().code(), StatusCode::kInternal);
   EXPECT_EQ(b.status().message(), "batcher warm-up at batch size 1: out of memory");
   o.warmup_rounds = 101;
-  EXPECT_EQ(Batcher::Create(o, [](const auto& in) { return StatusOr<std::vector<Forecast>>(
-                                                        std::vector<Forecast>(in.size())); }, nullptr)
-                .status()
-                .message(),
-            "warmup_rounds = 101 must be in 0..100");
+  const auto empty = [](const auto& in) { return Result(std::vector<Forecast>(in.size())); };
+  EXPECT_EQ(Batcher::Create(o, empty, nullptr).status().message(), "warmup_rounds = 101 must be in 0..100");
 }
 
 TEST(BatcherTest, BadOptions) {
