@@ -16,7 +16,6 @@ import os
 import statistics
 import sys
 import time
-import warnings
 
 import numpy as np
 import torch
@@ -36,12 +35,6 @@ def median_ms(fn, runs, warm=3):
         fn()
         times.append((time.perf_counter() - t) * 1e3)
     return statistics.median(times)
-
-
-def trace(module, example):
-    with torch.no_grad(), warnings.catch_warnings():
-        warnings.simplefilter("ignore", torch.jit.TracerWarning)
-        return torch.jit.freeze(torch.jit.trace(module, example, check_trace=False))
 
 
 def main():
@@ -67,8 +60,8 @@ def main():
     model, _, _ = export.load_model(os.path.join(args.model, "weights.pt"))
     example = (torch.zeros(1, networks.GRID, networks.GRID, dtype=torch.int8), torch.zeros(1, encoding.ENCODING_SIZE))
     with torch.autocast(device_type="cpu", dtype=bf):
-        before = trace(networks.ExportedForecaster(model.to(memory_format=torch.channels_last)).eval(), example)
-    serving = trace(networks.ServingForecaster(model, bf).eval(), example)
+        before = export.trace_frozen(networks.ExportedForecaster(model.to(memory_format=torch.channels_last)).eval(), example)
+    serving = export.trace_frozen(networks.ServingForecaster(model, bf).eval(), example)
     print()
     print("| forecaster, bf16, 1 thread | autocast trace ms | ServingForecaster ms | speed-up |")
     print("|---|---|---|---|")

@@ -72,6 +72,17 @@ def _run_args(checkpoint, ck):
     return {}
 
 
+def trace_frozen(module, example):
+    """torch.jit.trace + freeze of an eval-mode module, without the tracer's shape-branch warnings.
+
+    film_channels_last branches on layer shapes, which are fixed for every layer of the 240 x 240 network
+    (only the batch dimension varies, and it stays symbolic): those warnings do not apply.
+    """
+    with torch.no_grad(), warnings.catch_warnings():
+        warnings.simplefilter("ignore", torch.jit.TracerWarning)
+        return torch.jit.freeze(torch.jit.trace(module, example, check_trace=False))
+
+
 def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
     model, cfg, ck = load_model(checkpoint)
     os.makedirs(out, exist_ok=True)
@@ -89,14 +100,7 @@ def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
     example = (torch.zeros(1, networks.GRID, networks.GRID, dtype=torch.int8), torch.zeros(1, encoding.ENCODING_SIZE))
     graphs = {"forecaster.ts": torch.float32, "forecaster_bf16.ts": torch.bfloat16}
     for file, dtype in graphs.items():
-        serving = networks.ServingForecaster(model, dtype).eval()
-        # film_channels_last branches on layer shapes, which are fixed for every layer of the 240 x 240
-        # network (only the batch dimension varies, and it stays symbolic): the tracer's warnings about
-        # those branches do not apply.
-        with torch.no_grad(), warnings.catch_warnings():
-            warnings.simplefilter("ignore", torch.jit.TracerWarning)
-            frozen = torch.jit.freeze(torch.jit.trace(serving, example, check_trace=False))
-        frozen.save(os.path.join(out, file))
+        trace_frozen(networks.ServingForecaster(model, dtype).eval(), example).save(os.path.join(out, file))
 
     # Check the saved graphs against the eager reference on a batch of 2 (also proves the batch dimension is
     # free): fp32 to float precision; bf16 (8 bits of mantissa) within a bound on the heatmap and the classes.

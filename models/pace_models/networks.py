@@ -94,7 +94,7 @@ def film_channels_last(x, gamma, beta, min_run=64):
     The same values as FiLM's broadcast (one rounding instead of two, via addcmul), computed on a view whose
     innermost run is at least `min_run` elements: k adjacent pixels side by side, gamma and beta tiled k
     times. torch 1.13's CPU kernels fall off their vector path when a broadcast's innermost run is shorter
-    than a vector register (16 channels of bf16), which made the 16-channel FiLMs 8x slower than this
+    than a vector register (16 channels of bf16), which made the 16-channel FiLMs 6.4x slower than this
     (models/README.md, "Serving graph").
     """
     _, c, h, w = x.shape
