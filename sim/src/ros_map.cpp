@@ -1,6 +1,8 @@
 #include "pace/sim/ros_map.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -144,22 +146,47 @@ StatusOr<PgmImage> ParsePgm(const std::vector<uint8_t>& b, const std::string& so
   return img;
 }
 
-StatusOr<World> WorldFromRosMap(const RosMapYaml& y, const PgmImage& img, const std::string& name) {
+bool RosMapPixelIsFree(const RosMapYaml& y, int maxval, double v) {
+  double p;
+  if (y.mode == "raw") {
+    if (v > 100) return false;
+    p = v / 100.0;
+  } else {
+    p = y.negate ? v / maxval : (maxval - v) / maxval;
+  }
+  return p < y.free_thresh;
+}
+
+StatusOr<World> WorldFromRosMap(const RosMapYaml& y, const PgmImage& img, const std::string& name,
+                                const RosMapOptions& options, std::vector<std::string>* warnings) {
   const int W = img.width, H = img.height;
+  if (options.start && !options.start->allFinite()) return InvalidArgumentError("ros map: start is not finite");
+  if (!(options.start_search_radius_m >= 0) || !std::isfinite(options.start_search_radius_m)) {
+    return InvalidArgumentError("ros map: start_search_radius_m must be a finite number >= 0");
+  }
   // free[gy * W + gx] with gy = H - 1 - row (gy grows with y).
   std::vector<uint8_t> fr(static_cast<size_t>(W) * H, 0);
+  size_t unknown_value_pixels = 0;
   for (int row = 0; row < H; ++row) {
     for (int col = 0; col < W; ++col) {
-      const double v = img.pixels[static_cast<size_t>(row) * W + col];
-      double p;
-      if (y.mode == "raw") {
-        if (v > 100) continue;
-        p = v / 100.0;
-      } else {
-        p = y.negate ? v / img.maxval : (img.maxval - v) / img.maxval;
-      }
-      if (p < y.free_thresh) fr[static_cast<size_t>(H - 1 - row) * W + col] = 1;
+      const uint16_t v = img.pixels[static_cast<size_t>(row) * W + col];
+      if (v == kMapSaverUnknownValue) ++unknown_value_pixels;
+      if (RosMapPixelIsFree(y, img.maxval, v)) fr[static_cast<size_t>(H - 1 - row) * W + col] = 1;
     }
+  }
+  // map_saver's unknown value classified as free: unexplored space becomes free space. Only 8-bit images
+  // (map_saver's); raw mode never gets here (205 > 100 is unknown).
+  if (warnings != nullptr && img.maxval == 255 && RosMapPixelIsFree(y, img.maxval, kMapSaverUnknownValue)) {
+    const double p = y.negate ? kMapSaverUnknownValue / 255.0 : (255.0 - kMapSaverUnknownValue) / 255.0;
+    char buf[512];
+    std::snprintf(buf, sizeof(buf),
+                  "ros map: free_thresh %g makes pixel value %d (map_saver's unknown) free "
+                  "(p = %s = %.4f < %g); %zu pixels of that value count as free, so unexplored space joins the "
+                  "free regions%s",
+                  y.free_thresh, kMapSaverUnknownValue, y.negate ? "205 / 255" : "(255 - 205) / 255", p,
+                  y.free_thresh, unknown_value_pixels,
+                  options.start ? "" : " and the largest one kept may be the outside of the map; give a start");
+    warnings->push_back(buf);
   }
   auto at = [&](int gx, int gy) { return gx >= 0 && gy >= 0 && gx < W && gy < H && fr[static_cast<size_t>(gy) * W + gx]; };
   // Open diagonal pinches until none is left (each pass only removes free pixels).
@@ -178,10 +205,11 @@ StatusOr<World> WorldFromRosMap(const RosMapYaml& y, const PgmImage& img, const 
       }
     }
   }
-  // Largest 4-connected free region.
+  // 4-connected free regions; the kept one contains the start, else it is the largest.
   std::vector<int> label(fr.size(), -1);
   int best_label = -1;
   size_t best_size = 0;
+  size_t regions = 0;
   for (size_t start = 0; start < fr.size(); ++start) {
     if (!fr[start] || label[start] >= 0) continue;
     const int l = static_cast<int>(start);
@@ -204,12 +232,53 @@ StatusOr<World> WorldFromRosMap(const RosMapYaml& y, const PgmImage& img, const 
         }
       }
     }
+    ++regions;
     if (size > best_size) {
       best_size = size;
       best_label = l;
     }
   }
   if (best_label < 0) return InvalidArgumentError("ros map: no free pixels");
+  const double c = std::cos(y.origin[2]), s = std::sin(y.origin[2]);
+  if (options.start) {
+    // The start in pixel units of the unrotated map (gx along the image columns, gy upwards).
+    const double dx = options.start->x() - y.origin[0], dy = options.start->y() - y.origin[1];
+    const double lx = (c * dx + s * dy) / y.resolution, ly = (-s * dx + c * dy) / y.resolution;
+    const double r = options.start_search_radius_m / y.resolution;
+    const double fx = std::floor(lx), fy = std::floor(ly);
+    size_t found = fr.size();
+    if (fx >= 0 && fy >= 0 && fx < W && fy < H && fr[static_cast<size_t>(fy) * W + static_cast<size_t>(fx)]) {
+      found = static_cast<size_t>(fy) * W + static_cast<size_t>(fx);
+    } else {
+      // Nearest free pixel by the distance from the start to the pixel's square; ties: lowest gy, then gx.
+      // Pixel window of the search disc, clamped in double first (a far start gives an empty window).
+      auto clamped = [](double v, double lo, double hi) { return static_cast<int>(std::clamp(v, lo, hi)); };
+      const int x0 = clamped(std::floor(lx - r), 0, W), x1 = clamped(std::floor(lx + r), -1, W - 1);
+      const int y0 = clamped(std::floor(ly - r), 0, H), y1 = clamped(std::floor(ly + r), -1, H - 1);
+      double best_d2 = r * r;
+      for (int gy = y0; gy <= y1; ++gy) {
+        for (int gx = x0; gx <= x1; ++gx) {
+          const size_t i = static_cast<size_t>(gy) * W + gx;
+          if (!fr[i]) continue;
+          const double ex = std::max({gx - lx, 0.0, lx - (gx + 1)}), ey = std::max({gy - ly, 0.0, ly - (gy + 1)});
+          const double d2 = ex * ex + ey * ey;
+          if (d2 <= best_d2 && (found == fr.size() || d2 < best_d2)) {
+            best_d2 = d2;
+            found = i;
+          }
+        }
+      }
+    }
+    if (found == fr.size()) {
+      char buf[256];
+      std::snprintf(buf, sizeof(buf),
+                    "ros map: start (%g, %g) is in no free region: no free pixel within %g m of it (%zu free "
+                    "regions, largest %zu pixels)",
+                    options.start->x(), options.start->y(), options.start_search_radius_m, regions, best_size);
+      return InvalidArgumentError(buf);
+    }
+    best_label = label[found];
+  }
   auto in_region = [&](int gx, int gy) {
     return gx >= 0 && gy >= 0 && gx < W && gy < H && label[static_cast<size_t>(gy) * W + gx] == best_label;
   };
@@ -225,7 +294,6 @@ StatusOr<World> WorldFromRosMap(const RosMapYaml& y, const PgmImage& img, const 
       if (!in_region(gx - 1, gy)) next[{gx, gy + 1}] = {gx, gy};
     }
   }
-  const double c = std::cos(y.origin[2]), s = std::sin(y.origin[2]);
   auto to_world = [&](const V& v) {
     const double lx = v.first * y.resolution, ly = v.second * y.resolution;
     return Eigen::Vector2d(y.origin[0] + c * lx - s * ly, y.origin[1] + s * lx + c * ly);
@@ -272,7 +340,8 @@ StatusOr<World> WorldFromRosMap(const RosMapYaml& y, const PgmImage& img, const 
   return World::Create(std::move(loops[outer]), std::move(holes), name);
 }
 
-StatusOr<World> ImportRosMap(const std::string& yaml_path) {
+StatusOr<World> ImportRosMap(const std::string& yaml_path, const RosMapOptions& options,
+                             std::vector<std::string>* warnings) {
   std::ifstream in(yaml_path, std::ios::binary);
   if (!in) return NotFoundError(yaml_path + ": cannot open map YAML");
   std::stringstream ss;
@@ -286,7 +355,11 @@ StatusOr<World> ImportRosMap(const std::string& yaml_path) {
   std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(pin)), std::istreambuf_iterator<char>());
   StatusOr<PgmImage> img = ParsePgm(bytes, image.string());
   if (!img.ok()) return img.status();
-  StatusOr<World> w = WorldFromRosMap(*y, *img, std::filesystem::path(yaml_path).stem().string());
+  std::vector<std::string> found;
+  StatusOr<World> w = WorldFromRosMap(*y, *img, std::filesystem::path(yaml_path).stem().string(), options, &found);
+  if (warnings != nullptr) {
+    for (const std::string& m : found) warnings->push_back(yaml_path + ": " + m);
+  }
   if (!w.ok()) return w.status().WithPrefix(yaml_path);
   return w;
 }

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -40,10 +41,25 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "PNG file")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
+  pace::Pose2D pose;
+  if (!pose_text.empty()) {
+    char c1, c2;
+    std::istringstream in(pose_text);
+    if (!(in >> pose.x >> c1 >> pose.y >> c2 >> pose.theta)) {
+      spdlog::error("--pose must be x,y,theta");
+      return 1;
+    }
+  }
   pace::sim::World world;
   pace::sim::Path path;
   if (!world_file.empty() || !ros_yaml.empty()) {
-    auto w = world_file.empty() ? pace::sim::ImportRosMap(ros_yaml) : pace::sim::LoadWorldJson(world_file);
+    // A ROS map keeps the free region that holds the robot when --pose is given.
+    pace::sim::RosMapOptions ros_options;
+    if (!pose_text.empty()) ros_options.start = pose.position();
+    std::vector<std::string> warnings;
+    auto w = world_file.empty() ? pace::sim::ImportRosMap(ros_yaml, ros_options, &warnings)
+                                : pace::sim::LoadWorldJson(world_file);
+    for (const std::string& m : warnings) spdlog::warn("{}", m);
     if (!w.ok()) {
       spdlog::error("{}", w.status().ToString());
       return 1;
@@ -75,15 +91,7 @@ int main(int argc, char** argv) {
     world = g->world;
     path = g->plan.path;
   }
-  pace::Pose2D pose;
-  if (!pose_text.empty()) {
-    char c1, c2;
-    std::istringstream in(pose_text);
-    if (!(in >> pose.x >> c1 >> pose.y >> c2 >> pose.theta)) {
-      spdlog::error("--pose must be x,y,theta");
-      return 1;
-    }
-  } else {
+  if (pose_text.empty()) {
     const double s = at * path.length();
     const Eigen::Vector2d p = path.PointAt(s);
     pose = {p.x(), p.y(), path.HeadingAt(s)};

@@ -102,5 +102,153 @@ TEST(RosMapTest, BadPgmIsRejected) {
   EXPECT_EQ(ImportRosMap("/nonexistent/map.yaml").status().code(), StatusCode::kNotFound);
 }
 
+// A walled corridor inside unexplored space, as map_saver writes it (254 free, 0 occupied, 205 unknown).
+// 12 x 8 pixels (rows top to bottom), 0.5 m, origin (-1, -2): a wall ring in columns 1..7, rows 1..4 around a
+// 5 x 2 corridor (columns 2..6, rows 2..3); every other pixel is 205.
+std::string CorridorPgm() {
+  std::string t = "P2\n12 8\n255\n";
+  for (int row = 0; row < 8; ++row) {
+    for (int col = 0; col < 12; ++col) {
+      const bool ring = col >= 1 && col <= 7 && row >= 1 && row <= 4;
+      const bool corridor = col >= 2 && col <= 6 && row >= 2 && row <= 3;
+      t += std::to_string(corridor ? 254 : ring ? 0 : 205) + (col == 11 ? "\n" : " ");
+    }
+  }
+  return t;
+}
+
+// free_thresh 0.25: p(205) = (255 - 205) / 255 = 0.1961 < 0.25, so unknown counts as free; p(254) = 1/255 is
+// free, p(0) = 1 > 0.65 occupied.
+const char* kCorridorYaml =
+    "image: corridor.pgm\n"
+    "resolution: 0.5\n"
+    "origin: [-1.0, -2.0, 0.0]\n"
+    "negate: 0\n"
+    "occupied_thresh: 0.65\n"
+    "free_thresh: 0.25\n";
+
+// Expected regions, by hand (gy = 7 - row, x = -1 + 0.5 gx, y = -2 + 0.5 gy):
+// - corridor: columns 2..6 -> x in [0, 2.5); rows 2..3 -> gy 4..5 -> y in [0, 1): a 2.5 m x 1 m rectangle,
+//   4 vertices, no hole, 10 pixels;
+// - outside: the whole image x in [-1, 5), y in [-2, 2) (24 m^2) minus the wall ring as one hole, columns 1..7
+//   -> x in [-0.5, 3), rows 1..4 -> gy 3..6 -> y in [-0.5, 1.5) (7 m^2): 96 - 28 = 68 pixels = 17 m^2. It is
+//   the largest region.
+TEST(RosMapTest, UnknownValueCountsAsFreeOnlyAboveItsP) {
+  RosMapYaml y = *ParseMapYaml(kCorridorYaml);
+  EXPECT_TRUE(RosMapPixelIsFree(y, 255, 205));
+  y.free_thresh = 0.196;  // map_saver's default: 0.196 < 0.19608 = p(205)
+  EXPECT_FALSE(RosMapPixelIsFree(y, 255, 205));
+  EXPECT_TRUE(RosMapPixelIsFree(y, 255, 254));
+  y.free_thresh = 0.25;
+  y.negate = 1;  // p(205) = 205 / 255 = 0.804
+  EXPECT_FALSE(RosMapPixelIsFree(y, 255, 205));
+  y.negate = 0;
+  y.mode = "raw";  // 205 > 100: unknown
+  EXPECT_FALSE(RosMapPixelIsFree(y, 255, 205));
+}
+
+TEST(RosMapTest, StartPicksTheCorridorInsideUnknownCountedAsFree) {
+  auto y = ParseMapYaml(kCorridorYaml);
+  ASSERT_TRUE(y.ok()) << y.status().ToString();
+  const std::string text = CorridorPgm();
+  auto img = ParsePgm(std::vector<uint8_t>(text.begin(), text.end()));
+  ASSERT_TRUE(img.ok()) << img.status().ToString();
+
+  RosMapOptions options;
+  options.start = Eigen::Vector2d(1.0, 0.5);  // corridor pixel column 4, row 2
+  std::vector<std::string> warnings;
+  auto w = WorldFromRosMap(*y, *img, "corridor", options, &warnings);
+  ASSERT_TRUE(w.ok()) << w.status().ToString();
+  EXPECT_EQ(w->outer().size(), 4u);
+  EXPECT_TRUE(w->holes().empty());
+  EXPECT_NEAR(SignedArea(w->outer()), 2.5, 1e-12);
+  EXPECT_EQ(w->min_corner(), Eigen::Vector2d(0.0, 0.0));
+  EXPECT_EQ(w->max_corner(), Eigen::Vector2d(2.5, 1.0));
+  EXPECT_TRUE(w->Contains({1.0, 0.5}));
+  EXPECT_FALSE(w->Contains({4.5, 1.5}));  // outside the walls
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("free_thresh 0.25 makes pixel value 205 (map_saver's unknown) free"), std::string::npos)
+      << warnings[0];
+  EXPECT_NE(warnings[0].find("(p = (255 - 205) / 255 = 0.1961 < 0.25); 68 pixels"), std::string::npos)
+      << warnings[0];
+
+  // A start on a wall pixel (row 4, y in [-0.5, 0)): 0.1 m from the corridor, 0.4 m from the outside.
+  options.start = Eigen::Vector2d(1.0, -0.1);
+  auto near = WorldFromRosMap(*y, *img, "corridor", options);
+  ASSERT_TRUE(near.ok()) << near.status().ToString();
+  EXPECT_NEAR(SignedArea(near->outer()), 2.5, 1e-12);
+
+  // A start in the unknown outside keeps that region.
+  options.start = Eigen::Vector2d(4.5, 1.5);
+  auto outside = WorldFromRosMap(*y, *img, "corridor", options);
+  ASSERT_TRUE(outside.ok()) << outside.status().ToString();
+  EXPECT_NEAR(SignedArea(outside->outer()), 24.0, 1e-12);
+
+  // No free pixel within the radius: an error naming the start.
+  options.start = Eigen::Vector2d(20.0, 20.0);
+  auto far = WorldFromRosMap(*y, *img, "corridor", options);
+  ASSERT_FALSE(far.ok());
+  EXPECT_EQ(far.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(far.status().message().find("start (20, 20) is in no free region: no free pixel within 0.5 m"),
+            std::string::npos)
+      << far.status().message();
+  options.start = Eigen::Vector2d(1.0, -0.1);
+  options.start_search_radius_m = 0.0;  // the wall pixel itself only
+  EXPECT_FALSE(WorldFromRosMap(*y, *img, "corridor", options).ok());
+}
+
+TEST(RosMapTest, WithoutStartTheLargestRegionStays) {
+  auto y = ParseMapYaml(kCorridorYaml);
+  const std::string text = CorridorPgm();
+  auto img = ParsePgm(std::vector<uint8_t>(text.begin(), text.end()));
+  std::vector<std::string> warnings;
+  auto w = WorldFromRosMap(*y, *img, "corridor", {}, &warnings);
+  ASSERT_TRUE(w.ok()) << w.status().ToString();
+  // The outside (68 pixels) beats the corridor (10): the image rectangle with the wall ring as its hole.
+  EXPECT_EQ(w->outer().size(), 4u);
+  EXPECT_NEAR(SignedArea(w->outer()), 24.0, 1e-12);
+  ASSERT_EQ(w->holes().size(), 1u);
+  EXPECT_NEAR(SignedArea(w->holes()[0]), -7.0, 1e-12);
+  EXPECT_FALSE(w->Contains({1.0, 0.5}));  // the corridor is inside the hole
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("the largest one kept may be the outside of the map; give a start"), std::string::npos)
+      << warnings[0];
+
+  // map_saver's own free_thresh 0.196 keeps 205 unknown: no warning, and the corridor is the only region.
+  RosMapYaml strict = *y;
+  strict.free_thresh = 0.196;
+  warnings.clear();
+  auto only = WorldFromRosMap(strict, *img, "corridor", {}, &warnings);
+  ASSERT_TRUE(only.ok()) << only.status().ToString();
+  EXPECT_NEAR(SignedArea(only->outer()), 2.5, 1e-12);
+  EXPECT_TRUE(warnings.empty());
+}
+
+TEST(RosMapTest, FileImportPassesStartAndPrefixesWarnings) {
+  const std::string dir = ::testing::TempDir();
+  {
+    std::ofstream y(dir + "/corridor.yaml");
+    y << kCorridorYaml;
+    std::ofstream p(dir + "/corridor.pgm", std::ios::binary);
+    p << CorridorPgm();
+  }
+  const std::string path = dir + "/corridor.yaml";
+  RosMapOptions options;
+  options.start = Eigen::Vector2d(1.0, 0.5);
+  std::vector<std::string> warnings;
+  auto w = ImportRosMap(path, options, &warnings);
+  ASSERT_TRUE(w.ok()) << w.status().ToString();
+  EXPECT_NEAR(SignedArea(w->outer()), 2.5, 1e-12);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0].rfind(path + ": ros map: free_thresh 0.25", 0), 0u) << warnings[0];
+  options.start = Eigen::Vector2d(-30.0, 0.0);
+  auto bad = ImportRosMap(path, options);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().message().rfind(path + ": ros map: start (-30, 0) is in no free region", 0), 0u)
+      << bad.status().message();
+  std::remove((dir + "/corridor.yaml").c_str());
+  std::remove((dir + "/corridor.pgm").c_str());
+}
+
 }  // namespace
 }  // namespace pace::sim
