@@ -1,4 +1,4 @@
-# pace::planner — Log-MPPI local planner: unicycle model, normal-log-normal noise, inflated costmap,
+# pace::planner — Log-MPPI local planner: motion models (differential drive, Ackermann), robot presets, normal-log-normal noise, inflated costmap,
 # batch cost terms, Savitzky-Golay smoothing, optional thread pool. Eigen and pace::core only.
 add_library(pace_planner
   src/cost_terms.cpp
@@ -9,7 +9,10 @@ add_library(pace_planner
   src/noise.cpp
   src/savitzky_golay.cpp
   src/thread_pool.cpp
-  src/unicycle.cpp
+  src/motion_model.cpp
+  src/plant.cpp
+  src/presets.cpp
+  src/recovery.cpp
 )
 add_library(pace::planner ALIAS pace_planner)
 target_include_directories(pace_planner

@@ -4,7 +4,8 @@
 # natural-language pace notes. Prints the per-robot outcome table and the fleet's forecast age p99, writes a
 # PNG of all trajectories. Loopback only; bounded in time.
 #
-#   scripts/fleet_demo.sh [--build DIR] [--robots N] [--rate HZ] [--max-time S] [--out DIR]
+#   scripts/fleet_demo.sh [--build DIR] [--robots N] [--rate HZ] [--max-time S] [--out DIR] [--robot PRESET]
+#   (--robot: every robot's preset, planner/presets.h, e.g. f1tenth for a fleet of cars; default diff-drive)
 #   (model: $PACE_MODEL_DIR, else models/weights/compact)
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -13,6 +14,7 @@ ROBOTS=8
 RATE=5
 MAX_TIME=60
 OUT="$ROOT/build/demo"
+ROBOT_PRESET=diff-drive
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --build) BUILD="$2"; shift 2 ;;
@@ -20,6 +22,7 @@ while [[ $# -gt 0 ]]; do
     --rate) RATE="$2"; shift 2 ;;
     --max-time) MAX_TIME="$2"; shift 2 ;;
     --out) OUT="$2"; shift 2 ;;
+    --robot) ROBOT_PRESET="$2"; shift 2 ;;
     *) echo "fleet_demo.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -78,7 +81,7 @@ for i in $(seq 1 "$ROBOTS"); do
   world="${TEST_WORLDS[$(( (i - 1) % ${#TEST_WORLDS[@]} ))]}"
   ORACLE_ARGS+=(--robot "robot-$i=$world")
   "$BIN/pace-robot" --server "127.0.0.1:$PORT" --robot-id "robot-$i" --token "robot-$i-token" --world "$world" \
-    --out "$OUT" --rate "$RATE" --max-time "$MAX_TIME" >"$WORK/robot-$i.log" 2>&1 &
+    --out "$OUT" --rate "$RATE" --max-time "$MAX_TIME" --robot "$ROBOT_PRESET" >"$WORK/robot-$i.log" 2>&1 &
   ROBOT_PIDS+=($!)
   PIDS+=($!)
 done

@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   int forecast_batch = 8;
   bool no_progress = false;
   CLI::App app{"pace-eval-nav: success rates of Level-1-only and forecast-assisted navigation (paper Table I)"};
-  app.add_option("--out", config.out_dir, "output directory (episodes.csv, results.md, success.png, gallery/)")
+  app.add_option("--out", config.out_dir, "output directory (episodes.csv, results.md, success.png, pace.png, gallery/)")
       ->required();
   app.add_option("--cases", config.cases, "cases to run, letters of abcde")->capture_default_str();
   app.add_option("--speeds", config.speeds, "maximum speeds, m/s")->delimiter(',')->capture_default_str();
@@ -60,17 +60,30 @@ int main(int argc, char** argv) {
   app.add_option("--start", start, "start x,y for --world (metres, world frame)");
   app.add_option("--goal", goal, "goal x,y for --world");
   app.add_flag("--no-progress", no_progress, "no progress bar");
-  app.add_option("--lethal-margin", config.episode.costmap.lethal_margin_cells,
-                 "costmap lethal distance beyond the robot radius, in cells")
+  app.add_option("--lethal-margin", config.episode.lethal_margin_cells,
+                 "costmap lethal distance beyond the robot radius, in cells (< 0: the robot preset's)")
       ->capture_default_str();
   app.add_option("--collision-horizon", config.episode.collision_horizon_steps,
                  "planner steps within which a collision pays the full collision cost (0: all; planner/README.md)")
+      ->capture_default_str();
+  std::string robot = "f1tenth";
+  app.add_option("--robot", robot, "robot preset: " + pace::planner::RobotPresetNames() + " (planner/presets.h)")
+      ->capture_default_str();
+  app.add_option("--actuation-delay", config.episode.actuation_delay_s,
+                 "command delay of the simulated robot, s (0: the preset's)")->capture_default_str();
+  app.add_option("--braking-weight", config.episode.braking_weight,
+                 "planner braking (safe-speed) weight, 0 disables (planner/README.md, \"Safe speed\")")
       ->capture_default_str();
   std::string goal_metric = "geodesic";
   app.add_option("--goal-metric", goal_metric, "planner goal distance: geodesic or euclidean")
       ->check(CLI::IsMember({"geodesic", "euclidean"}))
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  {
+    auto preset = pace::planner::FindRobotPreset(robot);
+    if (!preset.ok()) { std::fprintf(stderr, "pace-eval-nav: --robot: %s\n", preset.status().ToString().c_str()); return 2; }
+    config.episode.robot = *preset;
+  }
   config.episode.goal_metric =
       goal_metric == "euclidean" ? pace::planner::GoalMetric::kEuclidean : pace::planner::GoalMetric::kGeodesic;
   config.progress = !no_progress;
@@ -119,6 +132,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "pace-eval-nav: %s\n", s.ToString().c_str());
     return 1;
   }
-  std::printf("pace-eval-nav: wrote %s/results.md, episodes.csv, success.png, gallery/\n", config.out_dir.c_str());
+  std::printf("pace-eval-nav: wrote %s/results.md, episodes.csv, success.png, pace.png, gallery/\n", config.out_dir.c_str());
   return 0;
 }

@@ -10,7 +10,8 @@
 #include "pace/planner/goal_field.h"
 #include "pace/planner/log_mppi.h"
 #include "pace/planner/noise.h"
-#include "pace/planner/unicycle.h"
+#include "pace/planner/motion_model.h"
+#include "pace/planner/presets.h"
 
 namespace pace::planner {
 namespace {
@@ -61,6 +62,32 @@ BENCHMARK(BM_LogMppiIteration)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// One Plan() call per robot preset at 1024 x 100 on one thread: BM_LogMppiPreset/<preset index>, index into
+// RobotPresets() (0 paper-car, 1 f1tenth, 2 diff-drive, 3 ideal-unicycle), top speed 3 m/s. The car
+// models add the yaw-rate (tan) pass and, with rate limits, the step averages (motion_model.h); the
+// braking term runs for every preset with a deceleration limit.
+void BM_LogMppiPreset(benchmark::State& state) {
+  const RobotPreset& preset = RobotPresets().at(static_cast<size_t>(state.range(0)));
+  PlannerConfig cfg;
+  preset.ApplyTo(cfg, 3.0);
+  auto planner = LogMppiPlanner::Create(cfg);
+  if (!planner.ok()) {
+    state.SkipWithError(planner.status().ToString().c_str());
+    return;
+  }
+  state.SetLabel(preset.name);
+  const Costmap& map = BenchCostmap();
+  const Subgoals goals{{8.0, 6.0}, std::nullopt};
+  PlanResult result;
+  const PlannerState robot{{0.0, 0.0, 0.0}, {1.5, 0.0}, 0.0};
+  for (auto _ : state) {
+    Status s = (*planner)->Plan(robot, map, goals, &result);
+    benchmark::DoNotOptimize(result.command);
+    if (!s.ok()) state.SkipWithError(s.ToString().c_str());
+  }
+}
+BENCHMARK(BM_LogMppiPreset)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 // Geodesic goal field on the bench map: range(0) = downsample, range(1) = 1 for G1 only, 2 for G1 + G2.
 void BM_GoalField(benchmark::State& state) {
   GoalFieldConfig cfg;
@@ -100,7 +127,7 @@ void BM_ClampAndRollout(benchmark::State& state) {
   Eigen::ArrayXXf v = Eigen::ArrayXXf::Constant(k, n, 1.0f), w = Eigen::ArrayXXf::Constant(k, n, 0.3f);
   Eigen::ArrayXXf x(k, n), y(k, n), th(k, n);
   for (auto _ : state) {
-    ClampBatch(UnicycleLimits{}, {}, 0.1, 0, k, v, w);
+    ClampBatch(MotionModel{}, {}, 0.1, 0, k, v, w);
     RolloutBatch({}, 0.1, v, w, 0, k, x, y, th);
     benchmark::DoNotOptimize(x.data());
   }

@@ -1,5 +1,5 @@
-// pace-robot: a simulated robot. Loads a world file, simulates its LiDAR (Level-1) and unicycle motion in
-// real time, streams observations to pace-server's Fleet service, plans with Log-MPPI every control period
+// pace-robot: a simulated robot. Loads a world file, simulates its LiDAR (Level-1) and its motion (a named
+// robot preset: motion model, limits, actuation; planner/presets.h, planner/plant.h) in real time, streams observations to pace-server's Fleet service, plans with Log-MPPI every control period
 // (with the forecast when fresh, else on Level-1 alone) and drives to the end of the world's path. Writes
 // OUT/<id>.trajectory.csv, OUT/<id>.result.json and OUT/<id>.png. See client/README.md.
 #include <CLI/CLI.hpp>
@@ -15,6 +15,8 @@
 
 #include "pace/client/local_controller.h"
 #include "pace/client/robot_client.h"
+#include "pace/planner/plant.h"
+#include "pace/planner/presets.h"
 #include "pace/sim/lidar.h"
 #include "pace/sim/oracle.h"
 #include "pace/sim/path.h"
@@ -54,6 +56,8 @@ int main(int argc, char** argv) {
   double max_time_s = 90.0, v_max = 2.0, goal_tolerance_m = 0.5, radius_m = 0.3;
   bool no_server = false;
   int rollouts = 1024;
+  std::string robot_name = "diff-drive";
+  double actuation_delay_s = -1.0;
   CLI::App app{"pace-robot: a simulated robot that streams to pace-server and drives to its goal"};
   app.add_option("--server", config.server, "pace-server HOST:PORT")->capture_default_str();
   app.add_option("--robot-id", config.robot_id, "this robot's id")->required();
@@ -67,6 +71,8 @@ int main(int argc, char** argv) {
   app.add_option("--max-time", max_time_s, "give up after this many seconds")->capture_default_str();
   app.add_option("--v-max", v_max, "top speed, m/s")->capture_default_str();
   app.add_option("--rollouts", rollouts, "Log-MPPI rollouts")->capture_default_str();
+  app.add_option("--robot", robot_name, "robot preset: " + pace::planner::RobotPresetNames())->capture_default_str();
+  app.add_option("--actuation-delay", actuation_delay_s, "command delay of the simulated robot, s (default: the preset's)");
   app.add_option("--tls-ca", config.tls_ca_file, "PEM CA of the server (enables TLS)");
   app.add_option("--tls-cert", config.tls_cert_file, "PEM client certificate");
   app.add_option("--tls-key", config.tls_key_file, "PEM client key");
@@ -90,10 +96,20 @@ int main(int argc, char** argv) {
     return 2;
   }
   const pace::sim::PathTurns turns = pace::sim::DetectTurns(*path, {});
-  pace::client::LocalControllerConfig cc;
-  cc.planner.limits.v_max_mps = v_max;
+  auto robot_config = pace::client::LocalControllerConfig::ForRobot(robot_name, v_max);
+  if (!robot_config.ok()) {
+    std::cerr << "pace-robot: --robot: " << robot_config.status().ToString() << "\n";
+    return 2;
+  }
+  pace::client::LocalControllerConfig cc = *robot_config;
   cc.planner.num_rollouts = rollouts;
-  cc.costmap.robot_radius_m = radius_m;
+  radius_m = cc.costmap.robot_radius_m;
+  const pace::planner::RobotPreset preset = *pace::planner::FindRobotPreset(robot_name);
+  pace::planner::Plant plant(cc.planner.model, actuation_delay_s >= 0.0 ? actuation_delay_s : preset.actuation_delay_s);
+  if (auto s = plant.Validate(); !s.ok()) {
+    std::cerr << "pace-robot: " << s.ToString() << "\n";
+    return 2;
+  }
   auto controller = pace::client::LocalController::Create(cc);
   if (!controller.ok()) {
     std::cerr << "pace-robot: " << controller.status().ToString() << "\n";
@@ -108,7 +124,8 @@ int main(int argc, char** argv) {
 
   const Eigen::Vector2d goal = path->points().back();
   pace::Pose2D pose{path->points().front().x(), path->points().front().y(), path->HeadingAt(0.0)};
-  pace::Twist2D twist;
+  plant.Reset(pose, {std::max(cc.planner.model.v_min_mps, 0.0), 0.0});
+  pace::Twist2D twist = plant.twist();
   double odometry = 0.0, s_hint = 0.0;
   const double dt = 1.0 / config.control_rate_hz;
   const int obs_every = std::max(1, static_cast<int>(std::lround(config.control_rate_hz / config.observation_rate_hz)));
@@ -154,7 +171,7 @@ int main(int argc, char** argv) {
         }
       }
     }
-    auto out = (*controller)->Step(latest, pose, twist, fresh, estop);
+    auto out = (*controller)->Step(latest, pose, plant.twist(), fresh, estop, plant.actual().steer);
     if (!out.ok()) {
       std::cerr << "pace-robot: plan failed: " << out.status().ToString() << "\n";
       outcome = "plan_error";
@@ -162,14 +179,15 @@ int main(int argc, char** argv) {
     }
     ++steps;
     steps_with_forecast += out->used_forecast ? 1 : 0;
-    twist = out->command;
-    // Unicycle, 10 Euler substeps per period, disc collision against the true walls.
+    // An emergency stop commands the slowest speed the robot has (a car that cannot stop rolls at v_min).
+    plant.Command(out->stopped ? pace::planner::Control{std::max(cc.planner.model.v_min_mps, 0.0), 0.0} : out->control);
+    // The robot's model with its actuators, 10 substeps per period, disc collision against the true walls.
     bool collided = false;
     for (int i = 0; i < 10; ++i) {
       const double h = dt / 10.0;
-      pose.x += twist.v * std::cos(pose.theta) * h;
-      pose.y += twist.v * std::sin(pose.theta) * h;
-      pose.theta = pace::WrapAngle(pose.theta + twist.omega * h);
+      plant.Advance(h);
+      pose = plant.pose();
+      twist = plant.twist();
       odometry += std::abs(twist.v) * h;
       if (world->DiscCollides({pose.x, pose.y}, radius_m)) {
         collided = true;

@@ -1,6 +1,19 @@
 #include "pace/client/local_controller.h"
 
+#include "pace/planner/presets.h"
+
 namespace pace::client {
+
+StatusOr<LocalControllerConfig> LocalControllerConfig::ForRobot(const std::string& preset, double v_max_mps) {
+  StatusOr<planner::RobotPreset> robot = planner::FindRobotPreset(preset);
+  if (!robot.ok()) return robot.status();
+  LocalControllerConfig c;
+  robot->ApplyTo(c.planner, v_max_mps);
+  c.costmap.robot_radius_m = robot->robot_radius_m;
+  c.costmap.lethal_margin_cells = robot->lethal_margin_cells;
+  PACE_RETURN_IF_ERROR(c.Validate());
+  return c;
+}
 
 Status LocalControllerConfig::Validate() const {
   PACE_RETURN_IF_ERROR(planner.Validate());
@@ -18,7 +31,7 @@ StatusOr<std::unique_ptr<LocalController>> LocalController::Create(const LocalCo
 
 StatusOr<ControlOutput> LocalController::Step(const RobotObservation& latest, const Pose2D& pose_now,
                                               const Twist2D& current, const std::optional<ReceivedForecast>& forecast,
-                                              bool emergency_stopped) {
+                                              bool emergency_stopped, double current_steering_rad) {
   ControlOutput out;
   if (emergency_stopped) {
     out.stopped = true;
@@ -38,6 +51,7 @@ StatusOr<ControlOutput> LocalController::Step(const RobotObservation& latest, co
   planner::PlannerState state;
   state.pose = frame.pose.Inverse().Compose(pose_now);  // odometry since the frame's observation
   state.velocity = current;
+  state.steering_rad = current_steering_rad;
   planner::Subgoals goals;
   goals.g1 = frame.g1;
   // Once the goal itself is in view it is the only goal (as in the navigation evaluation), and the robot
@@ -46,6 +60,7 @@ StatusOr<ControlOutput> LocalController::Step(const RobotObservation& latest, co
   goals.final_goal = frame.g1_is_goal;
   PACE_RETURN_IF_ERROR(planner_->Plan(state, costmap_, goals, &result_));
   out.command = result_.command;
+  out.control = result_.control;
   out.used_forecast = with_l2;
   if (with_l2) out.forecast_age_ms = forecast->age_ms(UnixNowNs());
   return out;

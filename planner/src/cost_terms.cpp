@@ -5,6 +5,7 @@
 
 #include "pace/core/config.h"
 #include "internal/arrival.h"
+#include "internal/fast_math.h"
 
 namespace pace::planner {
 
@@ -18,6 +19,9 @@ Status CostWeights::Validate(const std::string& prefix) const {
   PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".control_weight_omega", control_weight_omega));
   PACE_RETURN_IF_ERROR(CheckInRange(prefix + ".level1_goal_share", level1_goal_share, 0.0, 0.4999));
   PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".goal_tolerance_m", goal_tolerance_m));
+  PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".braking_weight", braking_weight));
+  PACE_RETURN_IF_ERROR(CheckCount(prefix + ".braking_horizon_steps", braking_horizon_steps, 0, 100000));
+  PACE_RETURN_IF_ERROR(CheckInRange(prefix + ".braking_margin_m", braking_margin_m, 0.0, 10.0));
   return Status::Ok();
 }
 
@@ -154,7 +158,7 @@ void AddTerminalCost(const GoalGeometry& g, const CostWeights& w, const Eigen::A
   }
 }
 
-void AddControlCost(const CostWeights& w, const Twist2D& previous, const Eigen::ArrayXXf& v,
+void AddControlCost(const CostWeights& w, const Control& previous, const Eigen::ArrayXXf& v,
                     const Eigen::ArrayXXf& omega, int k0, int k1, Eigen::ArrayXf& cost) {
   const int n = k1 - k0;
   const Eigen::Index steps = v.cols();
@@ -163,10 +167,43 @@ void AddControlCost(const CostWeights& w, const Twist2D& previous, const Eigen::
   const float ww = static_cast<float>(w.control_weight_omega);
   auto c = cost.segment(k0, n);
   c += wv * (v.col(0).segment(k0, n) - static_cast<float>(previous.v)).square() +
-       ww * (omega.col(0).segment(k0, n) - static_cast<float>(previous.omega)).square();
+       ww * (omega.col(0).segment(k0, n) - static_cast<float>(previous.steer)).square();
   for (Eigen::Index t = 1; t < steps; ++t) {
     c += wv * (v.col(t).segment(k0, n) - v.col(t - 1).segment(k0, n)).square() +
          ww * (omega.col(t).segment(k0, n) - omega.col(t - 1).segment(k0, n)).square();
+  }
+}
+
+void AddBrakingCost(const Costmap& map, const MotionModel& model, const CostWeights& w, double dt,
+                    const Eigen::ArrayXXf& x, const Eigen::ArrayXXf& y, const Eigen::ArrayXXf& theta,
+                    const Eigen::ArrayXXf& v, const Eigen::ArrayXXf& omega, const Eigen::ArrayXi& first_collision,
+                    int k0, int k1, Eigen::ArrayXf& cost, const Eigen::ArrayXi* arrival) {
+  if (w.braking_weight <= 0.0 || model.decel_max_mps2 <= 0.0) return;  // it stops at once: nothing to charge
+  const int steps = std::min(static_cast<int>(x.cols()), w.braking_horizon_steps);
+  const Eigen::Index rows = x.rows();
+  const float scale = static_cast<float>(w.braking_weight * dt);
+  const float slowest2 = static_cast<float>(std::max(model.v_min_mps, 0.0) * std::max(model.v_min_mps, 0.0));
+  const float inv_2b = static_cast<float>(0.5 / model.decel_max_mps2);
+  const float margin = static_cast<float>(w.braking_margin_m);
+  for (int t = 0; t < steps; ++t) {
+    const float* xc = x.data() + t * rows;
+    const float* yc = y.data() + t * rows;
+    const float* tc = theta.data() + t * rows;
+    const float* vc = v.data() + t * rows;
+    const float* wc = omega.data() + t * rows;
+    for (int k = k0; k < k1; ++k) {
+      if (t >= first_collision[k] || (arrival != nullptr && t > (*arrival)[k])) continue;
+      const float speed = std::abs(vc[k]);
+      if (speed <= 1e-3f) continue;
+      if (!map.KnownAt(xc[k], yc[k])) continue;  // already in unknown space: its cost is the unknown cost
+      const float d = std::max(speed * speed - slowest2, 0.0f) * inv_2b + margin;
+      // The robot brakes along its current arc: the chord of length ~d points half the arc's turn ahead.
+      const float turn = std::clamp(wc[k] / speed * d, -3.14159265f, 3.14159265f);
+      const float dir = (vc[k] < 0.0f ? 3.14159265f : 0.0f) + tc[k] + 0.5f * turn;
+      float s, c;
+      internal::FastSinCos(dir, &s, &c);
+      if (!map.KnownAt(xc[k] + d * c, yc[k] + d * s)) cost[k] += scale * vc[k] * vc[k];
+    }
   }
 }
 

@@ -155,6 +155,8 @@ StatusOr<Costmap> Costmap::FromGrids(const OccupancyGrid& level1, const Occupanc
     if (cost < kLethalCost && merged.cells()[i] == kUnknown) cost = std::max(cost, config.unknown_cost);
     map.costs_[i] = static_cast<float>(cost);
   }
+  map.known_.resize(d2.size());
+  for (size_t i = 0; i < d2.size(); ++i) map.known_[i] = merged.cells()[i] != kUnknown;
   map.merged_ = std::move(merged);
   return map;
 }

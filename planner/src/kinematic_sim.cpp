@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "pace/core/config.h"
+#include "pace/planner/plant.h"
 
 namespace pace::planner {
 
@@ -57,6 +58,10 @@ StatusOr<ClosedLoopResult> RunClosedLoop(LogMppiPlanner& planner, const Costmap&
   PACE_RETURN_IF_ERROR(CheckNonNegative("closed_loop.robot_radius_m", robot_radius_m));
   const Eigen::Vector2d final_goal = goals.g2.has_value() ? *goals.g2 : goals.g1;
   ClosedLoopResult out;
+  // The plant integrates the planner's own model (no actuation delay), with its rate limits, finely.
+  const MotionModel& model = planner.config().model;
+  Plant robot(model, 0.0);
+  robot.Reset(start, {start_velocity.v, model.kind == MotionModelKind::kAckermann ? 0.0 : start_velocity.omega});
   Pose2D pose = start;
   Twist2D velocity = start_velocity;
   PlanResult plan;
@@ -69,16 +74,18 @@ StatusOr<ClosedLoopResult> RunClosedLoop(LogMppiPlanner& planner, const Costmap&
       out.reached = true;
       break;
     }
-    Status s = planner.Plan({pose, velocity}, costmap, goals, &plan);
+    Status s = planner.Plan({pose, robot.twist(), robot.actual().steer}, costmap, goals, &plan);
     if (!s.ok()) {
       out.first_plan_error = s;
       break;
     }
     velocity = plan.command;
     out.commands.push_back(velocity);
-    out.max_speed_mps = std::max(out.max_speed_mps, std::fabs(velocity.v));
+    robot.Command(plan.control);
     for (int i = 0; i < config.substeps && !out.collided; ++i) {
-      pose = StepUnicycle(pose, velocity, h);
+      robot.Advance(h);
+      pose = robot.pose();
+      out.max_speed_mps = std::max(out.max_speed_mps, std::fabs(robot.actual().v));
       out.collided = DiscCollides(world, pose.x, pose.y, robot_radius_m);
     }
     out.time_s += config.control_period_s;

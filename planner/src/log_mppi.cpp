@@ -42,7 +42,7 @@ Status PlannerConfig::Validate() const {
   PACE_RETURN_IF_ERROR(CheckCount("planner.stall_hold_steps", stall_hold_steps, 1, 100000));
   PACE_RETURN_IF_ERROR(CheckCount("planner.stall_free_rollouts", stall_free_rollouts, 0, num_rollouts));
   PACE_RETURN_IF_ERROR(noise.Validate("planner.noise"));
-  PACE_RETURN_IF_ERROR(limits.Validate("planner.limits"));
+  PACE_RETURN_IF_ERROR(model.Validate("planner.model"));
   PACE_RETURN_IF_ERROR(cost.Validate("planner.cost"));
   if (goal_metric != GoalMetric::kGeodesic && goal_metric != GoalMetric::kEuclidean) {
     return InvalidArgumentError("planner.goal_metric = " + std::to_string(static_cast<int>(goal_metric)) +
@@ -76,10 +76,15 @@ double ComputeWeights(const Eigen::ArrayXf& costs, double lambda, Eigen::ArrayXf
 }
 
 LogMppiPlanner::LogMppiPlanner(const PlannerConfig& config)
-    : config_(config), noise_(config.noise, config.seed), goal_field_(config.goal_field) {
+    : config_(config),
+      noise_(config.noise, config.seed),
+      stall_(config.stall_after_steps, config.stall_speed_mps, config.stall_free_rollouts, config.stall_hold_steps),
+      goal_field_(config.goal_field) {
   const int k = config.num_rollouts, n = config.horizon_steps;
   v_.setZero(k, n);
   w_.setZero(k, n);
+  if (config.model.kind != MotionModelKind::kDiffDrive || HasRateLimits(config.model)) omega_.setZero(k, n);
+  if (HasRateLimits(config.model)) v_avg_.setZero(k, n);
   x_.setZero(k, n);
   y_.setZero(k, n);
   theta_.setZero(k, n);
@@ -113,8 +118,7 @@ void LogMppiPlanner::Reset() {
   u_w_.setZero();
   iteration_ = 0;
   cold_ = true;
-  stalled_calls_ = 0;
-  stall_hold_left_ = 0;
+  stall_.Reset();
   last_free_rollouts_ = -1;
 }
 
@@ -137,32 +141,22 @@ void LogMppiPlanner::RolloutRows(int k0, int k1) {
     v_.col(t).segment(k0, n) += u_v_[t];
     w_.col(t).segment(k0, n) += u_w_[t];
   }
-  if (config_.recovery_rollouts && k0 == 0) {
-    // Rows 1..: turn in place for m steps at +-omega_max, then U from its start (with this row's noise);
-    // the last recovery row stops for the whole horizon (omega from U). See PlannerConfig.
-    const int steps = config_.horizon_steps;
-    const float wmax = static_cast<float>(config_.limits.omega_max_rps);
-    const int last = std::min(k1, config_.num_rollouts) - 1;
-    int row = 1;
-    for (int m : kRecoveryTurnSteps) {
-      for (float sign : {1.0f, -1.0f}) {
-        if (row > last) break;
-        for (int t = steps - 1; t >= 0; --t) {
-          if (t < m) {
-            v_(row, t) = 0.0f;
-            w_(row, t) = sign * wmax;
-          } else {
-            v_(row, t) += u_v_[t - m] - u_v_[t];
-            w_(row, t) += u_w_[t - m] - u_w_[t];
-          }
-        }
-        ++row;
-      }
-    }
-    if (row <= last) v_.row(row).setZero();
+  // Rows 1..: the model's recovery rows (recovery.h). They live in the first block only.
+  if (config_.recovery_rollouts && k0 == 0) FillRecoveryRows(config_.model, u_v_, u_w_, k1 - 1, v_, w_);
+  const Control previous = state_.control(config_.model);
+  ClampBatch(config_.model, previous, dt, k0, k1, v_, w_);
+  // The rollout moves with what the actuators deliver over each step (motion_model.h, StepAverageBatch).
+  Eigen::ArrayXXf* omega = &w_;
+  const Eigen::ArrayXXf* speed = &v_;
+  if (HasRateLimits(config_.model)) {
+    StepAverageBatch(config_.model, previous, dt, v_, w_, k0, k1, v_avg_, omega_);
+    omega = &omega_;
+    speed = &v_avg_;
+  } else if (config_.model.kind != MotionModelKind::kDiffDrive) {
+    YawRateBatch(config_.model, v_, w_, k0, k1, omega_);
+    omega = &omega_;
   }
-  ClampBatch(config_.limits, state_.velocity, dt, k0, k1, v_, w_);
-  RolloutBatch(state_.pose, dt, v_, w_, k0, k1, x_, y_, theta_);
+  RolloutBatch(state_.pose, dt, *speed, *omega, k0, k1, x_, y_, theta_);
   costs_.segment(k0, n).setZero();
   const Eigen::ArrayXi* arrival = nullptr;
   if (goals_.final_goal) {
@@ -178,7 +172,9 @@ void LogMppiPlanner::RolloutRows(int k0, int k1) {
     AddGoalCost(goals_, config_.cost, dt, x_, y_, first_collision_, k0, k1, costs_, reached_, arrival);
     AddTerminalCost(goals_, config_.cost, x_, y_, first_collision_, reached_, k0, k1, costs_);
   }
-  AddControlCost(config_.cost, state_.velocity, v_, w_, k0, k1, costs_);
+  AddBrakingCost(*costmap_, config_.model, config_.cost, dt, x_, y_, theta_, v_, *omega, first_collision_, k0, k1,
+                 costs_, arrival);
+  AddControlCost(config_.cost, previous, v_, w_, k0, k1, costs_);
 }
 
 void LogMppiPlanner::Iterate() {
@@ -202,11 +198,11 @@ void LogMppiPlanner::Iterate() {
     u_v_ = smooth_v_;
     u_w_ = smooth_w_;
   }
-  Twist2D previous = state_.velocity;
+  Control previous = state_.control(config_.model);
   for (int t = 0; t < n; ++t) {
-    const Twist2D u = ClampTwist(config_.limits, {u_v_[t], u_w_[t]}, previous, config_.dt_s);
+    const Control u = ClampControl(config_.model, {u_v_[t], u_w_[t]}, previous, config_.dt_s);
     u_v_[t] = static_cast<float>(u.v);
-    u_w_[t] = static_cast<float>(u.omega);
+    u_w_[t] = static_cast<float>(u.steer);
     previous = u;
   }
   ++iteration_;
@@ -235,11 +231,14 @@ int LogMppiPlanner::RolloutNominal(const Costmap& costmap, PlanResult* result) c
   const double tol2 = config_.cost.goal_tolerance_m * config_.cost.goal_tolerance_m;
   bool arrived = false;
   int collision = -1;
+  Control before = state_.control(config_.model);
   for (int t = 0; t < n; ++t) {
-    const Twist2D u{u_v_[t], u_w_[t]};
+    const Control now{u_v_[t], u_w_[t]};
+    const Twist2D u = ToTwist(config_.model, now);
     result->controls[t] = u;
     const Pose2D& prev = result->trajectory[t];
-    const Pose2D next = StepUnicycle(prev, u, config_.dt_s);
+    const Pose2D next = StepUnicycle(prev, StepAverageTwist(config_.model, before, now, config_.dt_s), config_.dt_s);
+    before = now;
     result->trajectory[t + 1] = next;
     if (collision >= 0 || arrived) continue;
     const float mx = static_cast<float>(0.5 * (prev.x + next.x)), my = static_cast<float>(0.5 * (prev.y + next.y));
@@ -266,6 +265,10 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
     return InvalidArgumentError("planner: state.velocity = " + Vec(state.velocity.v, state.velocity.omega) +
                                 " must be finite");
   }
+  if (!std::isfinite(state.steering_rad)) {
+    return InvalidArgumentError("planner: state.steering_rad = " + std::to_string(state.steering_rad) +
+                                " must be finite");
+  }
   if (!goals.g1.allFinite()) {
     return InvalidArgumentError("planner: subgoal g1 = " + Vec(goals.g1.x(), goals.g1.y()) + " must be finite");
   }
@@ -288,9 +291,10 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
   if (cold_) {
     // No warm start yet: hold the command being executed rather than 0, so a robot already at speed is
     // not told to brake by the first, unoptimised average.
-    const Twist2D hold = ClampTwist(config_.limits, state.velocity, state.velocity, config_.dt_s);
+    const Control now = state.control(config_.model);
+    const Control hold = ClampControl(config_.model, now, now, config_.dt_s);
     u_v_.setConstant(static_cast<float>(hold.v));
-    u_w_.setConstant(static_cast<float>(hold.omega));
+    u_w_.setConstant(static_cast<float>(hold.steer));
     cold_ = false;
   }
   goals_ = MakeGoalGeometry(goals, config_.cost);
@@ -307,20 +311,11 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
   // Stall recovery (PlannerConfig): count calls with the robot (nearly) stopped away from a final goal.
   active_cost_ = config_.cost;
   result->stall_recovery = false;
-  if (config_.stall_after_steps > 0) {
+  {
     const double tol = 2.0 * config_.cost.goal_tolerance_m;
     const bool parked = goals_.final_goal && std::hypot(goals_.final_x() - state.pose.x,
                                                         goals_.final_y() - state.pose.y) <= tol;
-    const bool slow = std::abs(state.velocity.v) < config_.stall_speed_mps;
-    stalled_calls_ = slow && !parked ? stalled_calls_ + 1 : 0;
-    const bool hemmed_in =
-        last_free_rollouts_ >= 0 && last_free_rollouts_ < config_.stall_free_rollouts && !parked;
-    if (stalled_calls_ >= config_.stall_after_steps || hemmed_in) {
-      stall_hold_left_ = config_.stall_hold_steps;
-      stalled_calls_ = 0;
-    }
-    if (stall_hold_left_ > 0) {
-      --stall_hold_left_;
+    if (stall_.Update(state.velocity.v, parked, last_free_rollouts_)) {
       const int h = config_.cost.collision_horizon_steps;
       active_cost_.collision_horizon_steps = h > 0 ? std::min(h, config_.stall_horizon_steps)
                                                    : config_.stall_horizon_steps;
@@ -334,12 +329,7 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
   int collision = RolloutNominal(costmap, result);
   if (collision >= 0 && collision <= config_.fallback_steps && config_.safe_fallback) {
     // Column t of the rollouts is trajectory state t + 1: U hits at column collision - 1.
-    int best = -1;
-    for (int k = 0; k < config_.num_rollouts; ++k) {
-      const bool better = best < 0 || first_collision_[k] > first_collision_[best] ||
-                          (first_collision_[k] == first_collision_[best] && costs_[k] < costs_[best]);
-      if (better) best = k;
-    }
+    const int best = LatestCollisionRollout(first_collision_, costs_, config_.num_rollouts);
     if (best >= 0 && first_collision_[best] > collision - 1) {
       u_v_ = v_.row(best).transpose();
       u_w_ = w_.row(best).transpose();
@@ -347,7 +337,8 @@ Status LogMppiPlanner::Plan(const PlannerState& state, const Costmap& costmap, c
       collision = RolloutNominal(costmap, result);
     }
   }
-  result->command = {u_v_[0], u_w_[0]};
+  result->control = {u_v_[0], u_w_[0]};
+  result->command = ToTwist(config_.model, result->control);
   result->trajectory_collision_step = collision;
   result->min_cost = costs_.minCoeff();
   result->collision_free_rollouts = static_cast<int>((first_collision_ == n).count());

@@ -1,5 +1,5 @@
 # Layout rules that the build must keep (issue: foundation): checked on the linked binaries.
-if(TARGET pace-datagen AND TARGET pace-parse AND TARGET unicycle_test)
+if(TARGET pace-datagen AND TARGET pace-parse AND TARGET motion_model_test)
   add_test(NAME layout.dependency_rules
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_dependencies.sh ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
 endif()

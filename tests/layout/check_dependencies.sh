@@ -17,7 +17,7 @@ check() {  # $1 = binary, $2 = forbidden regex, $3 = rule
   fi
 }
 check pace-datagen 'libgrpc|libtorch|libc10|libprotobuf' "sim links neither gRPC nor torch"
-check unicycle_test 'libgrpc|libtorch|libc10|libprotobuf' "planner links neither gRPC nor torch"
+check motion_model_test 'libgrpc|libtorch|libc10|libprotobuf' "planner links neither gRPC nor torch"
 check pace-parse 'libtorch|libc10' "client tools never link torch"
 for extra in pace-robot pace-supervisor; do
   [ -x "$bin/$extra" ] && check "$extra" 'libtorch|libc10' "client tools never link torch"

@@ -1,4 +1,4 @@
-pace_add_test(unicycle_test SOURCES unicycle_test.cpp LIBS pace::planner)
+pace_add_test(motion_model_test SOURCES motion_model_test.cpp LIBS pace::planner)
 pace_add_test(costmap_test SOURCES costmap_test.cpp LIBS pace::planner)
 pace_add_test(noise_test SOURCES noise_test.cpp LIBS pace::planner)
 pace_add_test(savitzky_golay_test SOURCES savitzky_golay_test.cpp LIBS pace::planner)

@@ -84,7 +84,7 @@ void ExpectNoAllocationAcrossIterations(int threads) {
   const Costmap map = *Costmap::FromGrids(g, nullptr, CostmapConfig{});
   PlannerConfig cfg;
   cfg.num_threads = threads;
-  cfg.limits.accel_max_mps2 = 3.0;
+  cfg.model.accel_max_mps2 = 3.0;
   auto planner = LogMppiPlanner::Create(cfg);
   ASSERT_TRUE(planner.ok());
   PlanResult result;

@@ -4,6 +4,8 @@
 // Fixed seeds: each run is deterministic.
 #include "pace/planner/kinematic_sim.h"
 
+#include "pace/planner/presets.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -87,6 +89,37 @@ TEST(ClosedLoopTest, TakesANinetyDegreeCornerAt2MetresPerSecond) {
   }
   ASSERT_GT(approach_periods, 0);
   EXPECT_GT(approach_speed / approach_periods, 1.5);
+}
+
+TEST(ClosedLoopTest, CarPresetsTakeTheNinetyDegreeCorner) {
+  // The corner above, driven by the cars (planner/presets.h) at 2 m/s: the f1tenth turns no tighter than
+  // 0.33 / tan(0.4189) = 0.74 m, paper-car 0.55 m; both fit the 2 m corridors' corner, so both must arrive
+  // without contact. The plant ramps the steering at 3.2 rad/s (f1tenth) and the speed at 9.51 m/s^2.
+  const OccupancyGrid world = GridWorld([](double x, double y) {
+    return (x > -11.0 && x < 7.0 && std::fabs(y) < 1.0) || (x > 5.0 && x < 7.0 && y > -1.0 && y < 11.0);
+  });
+  for (const char* name : {"f1tenth", "paper-car"}) {
+    PlannerConfig cfg;
+    FindRobotPreset(name)->ApplyTo(cfg, 2.0);
+    const DriveResult run = Drive(world, cfg, {-9.0, 0.0, 0.0}, {1.0, 0.0}, {{6.0, 9.0}, std::nullopt}, 25.0);
+    EXPECT_FALSE(run.result.collided) << name;
+    EXPECT_TRUE(run.result.reached) << name;
+  }
+}
+
+TEST(ClosedLoopTest, ACarThatCanReverseTurnsRoundInADeadEnd) {
+  // A 2 m corridor along +x closed at x = 4, the goal behind the robot at (-8, 0). The f1tenth (turning
+  // radius 0.74 m, so a U-turn needs 1.48 m plus the 0.6 m disc: more than 2 m) must back up at least
+  // once to turn round; it must do so without contact and reach the goal.
+  const OccupancyGrid world = GridWorld([](double x, double y) { return x > -11.0 && x < 4.0 && std::fabs(y) < 1.0; });
+  PlannerConfig cfg;
+  FindRobotPreset("f1tenth")->ApplyTo(cfg, 2.0);
+  const DriveResult run = Drive(world, cfg, {1.0, 0.0, 0.0}, {}, {{-8.0, 0.0}, std::nullopt}, 40.0);
+  EXPECT_FALSE(run.result.collided);
+  EXPECT_TRUE(run.result.reached);
+  bool reversed = false;
+  for (const Twist2D& u : run.result.commands) reversed = reversed || u.v < -0.05;
+  EXPECT_TRUE(reversed);
 }
 
 TEST(ClosedLoopTest, TakesTheCornerWithALevel2Subgoal) {

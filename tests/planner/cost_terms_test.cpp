@@ -276,6 +276,67 @@ TEST(CostTermsTest, ControlTermByHand) {
   EXPECT_NEAR(cost[0], 1.0 + 2.625, 1e-6);  // adds to what is there
 }
 
+TEST(CostTermsTest, BrakingTermByHand) {
+  // 240 x 240 at 0.1 m, known free for x < 2 m, unknown beyond. Decel 3 m/s^2, margin 0.3 m, weight 1000,
+  // dt 0.1: a state at speed v charges 1000 * 0.1 * v^2 when its stopping point, v^2 / 6 + 0.3 m ahead, is
+  // at x >= 2.
+  OccupancyGrid g = OccupancyGrid::Filled(240, 240, 0.1f, kFree);
+  for (int r = 0; r < 240; ++r) {
+    for (int c = 140; c < 240; ++c) g.Set(r, c, kUnknown);  // col 140 starts at x = 2.0
+  }
+  const Costmap map = *Costmap::FromGrids(g, nullptr, LidarCostmap());
+  MotionModel m;
+  m.v_max_mps = 3.0;
+  m.decel_max_mps2 = 3.0;
+  CostWeights w;
+  ASSERT_EQ(w.braking_weight, 1000.0);
+  ASSERT_EQ(w.braking_margin_m, 0.3);
+  // Rows, one step each, heading +x, no turn:
+  //   0: x = 0,   v = 3: stop at 1.5 + 0.3 = 1.8 < 2, known: 0.
+  //   1: x = 0.5, v = 3: stop at 2.3, unknown: 1000 * 0.1 * 9 = 900.
+  //   2: x = 1.5, v = 1: stop at 1.5 + 1/6 + 0.3 = 1.967 < 2: 0.
+  //   3: x = 2.5, v = 3: the state itself is unknown: 0 (it pays the unknown cost instead).
+  //   4: x = 0.5, v = 3, heading +y: stop at (0.5, 1.8), known: 0.
+  //   5: x = 0.5, v = -3 heading -x (reversing towards +x): stop at 2.3, unknown: 900.
+  Eigen::ArrayXXf x(6, 1), y(6, 1), th(6, 1), v(6, 1), om(6, 1);
+  x << 0.0f, 0.5f, 1.5f, 2.5f, 0.5f, 0.5f;
+  y.setZero();
+  th << 0.0f, 0.0f, 0.0f, 0.0f, static_cast<float>(M_PI / 2), static_cast<float>(M_PI);
+  v << 3.0f, 3.0f, 1.0f, 3.0f, 3.0f, -3.0f;
+  om.setZero();
+  Eigen::ArrayXi tc = Eigen::ArrayXi::Constant(6, 1);
+  Eigen::ArrayXf cost = Eigen::ArrayXf::Zero(6);
+  AddBrakingCost(map, m, w, 0.1, x, y, th, v, om, tc, 0, 6, cost);
+  EXPECT_FLOAT_EQ(cost[0], 0.0f);
+  EXPECT_NEAR(cost[1], 900.0f, 1e-2);
+  EXPECT_FLOAT_EQ(cost[2], 0.0f);
+  EXPECT_FLOAT_EQ(cost[3], 0.0f);
+  EXPECT_FLOAT_EQ(cost[4], 0.0f);
+  EXPECT_NEAR(cost[5], 900.0f, 1e-2);
+  // A collided state is not charged; unlimited deceleration charges nothing at all.
+  tc[1] = 0;
+  cost.setZero();
+  AddBrakingCost(map, m, w, 0.1, x, y, th, v, om, tc, 0, 6, cost);
+  EXPECT_FLOAT_EQ(cost[1], 0.0f);
+  m.decel_max_mps2 = 0.0;
+  cost.setZero();
+  tc[1] = 1;
+  AddBrakingCost(map, m, w, 0.1, x, y, th, v, om, tc, 0, 6, cost);
+  EXPECT_FLOAT_EQ(cost.abs().sum(), 0.0f);
+  // Turning: row 1 on an arc of curvature 1 / 2 m (omega = 1.5 at 3 m/s) bends its 1.8 m chord by half
+  // of 0.9 rad: the point is (0.5 + 1.8 cos 0.45, 1.8 sin 0.45) = (2.11, 0.78), still unknown; with
+  // curvature 1 / 1 m (omega 3) the chord turns 0.9 rad: (0.5 + 1.8 cos 0.9, ...) = (1.62, 1.41), known.
+  m.decel_max_mps2 = 3.0;
+  om(1, 0) = 1.5f;
+  cost.setZero();
+  AddBrakingCost(map, m, w, 0.1, x, y, th, v, om, tc, 0, 6, cost);
+  EXPECT_NEAR(cost[1], 900.0f, 1e-2);
+  om(1, 0) = 3.0f;
+  cost.setZero();
+  AddBrakingCost(map, m, w, 0.1, x, y, th, v, om, tc, 0, 6, cost);
+  EXPECT_FLOAT_EQ(cost[1], 0.0f);
+}
+
 TEST(CostTermsTest, TermsTouchOnlyTheirRows) {
   const Costmap map = TestMap();
   const Batch b;

@@ -77,8 +77,8 @@ TEST(LogMppiTest, BadConfigGivesAClearError) {
   cfg.noise.std_omega = -1.0;
   EXPECT_NE(cfg.Validate().message().find("planner.noise.std_omega"), std::string::npos);
   cfg = PlannerConfig{};
-  cfg.limits.v_max_mps = 0.0;
-  EXPECT_NE(cfg.Validate().message().find("planner.limits.v_max_mps"), std::string::npos);
+  cfg.model.v_max_mps = 0.0;
+  EXPECT_NE(cfg.Validate().message().find("planner.model.v_max_mps"), std::string::npos);
   EXPECT_TRUE(PlannerConfig{}.Validate().ok());
 }
 
@@ -142,7 +142,8 @@ TEST(LogMppiTest, ColdStartHoldsTheCurrentCommand) {
 
 TEST(LogMppiTest, UpdateMovesTowardsTheGoalAndRespectsLimits) {
   PlannerConfig cfg;
-  cfg.limits.accel_max_mps2 = 2.0;
+  cfg.model.accel_max_mps2 = 2.0;
+  cfg.model.decel_max_mps2 = 2.0;
   auto p = LogMppiPlanner::Create(cfg);
   ASSERT_TRUE(p.ok());
   PlanResult r;

@@ -8,7 +8,7 @@
 
 #include "pace/planner/costmap.h"
 #include "pace/planner/log_mppi.h"
-#include "pace/planner/unicycle.h"
+#include "pace/planner/motion_model.h"
 
 namespace pace::planner {
 namespace {
@@ -23,7 +23,7 @@ Costmap WallColumn(int col) {
 PlannerConfig Config(bool recovery, bool fallback, uint64_t seed = 7) {
   PlannerConfig cfg;
   cfg.seed = seed;
-  cfg.limits.v_max_mps = 3.0;
+  cfg.model.v_max_mps = 3.0;
   cfg.recovery_rollouts = recovery;
   cfg.safe_fallback = fallback;
   return cfg;

@@ -5,6 +5,7 @@
 
 #include "pace/core/config.h"
 #include "pace/planner/log_mppi.h"
+#include "pace/planner/plant.h"
 
 namespace pace::nav {
 
@@ -24,7 +25,9 @@ bool UsesPredictedSubgoal(NavCase c) { return c == NavCase::kD || c == NavCase::
 
 Status EpisodeConfig::Validate() const {
   PACE_RETURN_IF_ERROR(CheckPositive("episode.max_speed_mps", max_speed_mps));
-  PACE_RETURN_IF_ERROR(CheckPositive("episode.max_yaw_rate_rps", max_yaw_rate_rps));
+  PACE_RETURN_IF_ERROR(robot.ModelAt(max_speed_mps).Validate("episode.robot(" + robot.name + ")"));
+  PACE_RETURN_IF_ERROR(CheckInRange("episode.actuation_delay_s", actuation_delay_s, 0.0, 10.0));
+  PACE_RETURN_IF_ERROR(CheckNonNegative("episode.braking_weight", braking_weight));
   PACE_RETURN_IF_ERROR(CheckPositive("episode.goal_tolerance_m", goal_tolerance_m));
   PACE_RETURN_IF_ERROR(CheckPositive("episode.robot_radius_m", robot_radius_m));
   PACE_RETURN_IF_ERROR(CheckPositive("episode.time_limit_factor", time_limit_factor));
@@ -77,21 +80,27 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
   pc.dt_s = config.control_period_s;
   pc.seed = spec.seed;
   pc.num_threads = 1;  // episodes run in parallel instead
-  pc.limits.v_max_mps = config.max_speed_mps;
-  pc.limits.omega_max_rps = config.max_yaw_rate_rps;
+  config.robot.ApplyTo(pc, config.max_speed_mps);
   pc.cost.collision_horizon_steps = config.collision_horizon_steps;
+  pc.cost.braking_weight = config.braking_weight;
   StatusOr<std::unique_ptr<planner::LogMppiPlanner>> made = planner::LogMppiPlanner::Create(pc);
   if (!made.ok()) return made.status().WithPrefix("episode planner");
   planner::LogMppiPlanner& mppi = **made;
   planner::CostmapConfig costmap_config = config.costmap;
   costmap_config.robot_radius_m = config.robot_radius_m;
+  costmap_config.lethal_margin_cells =
+      config.lethal_margin_cells >= 0.0 ? config.lethal_margin_cells : config.robot.lethal_margin_cells;
 
   EpisodeResult res;
   res.path_length_m = path.length();
   res.time_limit_s = config.TimeLimit(path.length());
   const Eigen::Vector2d goal = path.points().back();
   Pose2D pose{path.points().front().x(), path.points().front().y(), path.HeadingAt(0.0)};
-  Twist2D velocity{0.0, 0.0};
+  // The simulated robot starts at rest (a car that cannot stop starts at its slowest speed).
+  const double delay = config.actuation_delay_s > 0.0 ? config.actuation_delay_s : config.robot.actuation_delay_s;
+  planner::Plant robot(pc.model, delay);
+  PACE_RETURN_IF_ERROR(robot.Validate().WithPrefix("episode"));
+  robot.Reset(pose, {std::max(pc.model.v_min_mps, 0.0), 0.0});
   const double dt = config.control_period_s;
   const double h = dt / config.substeps;
   const bool uses_l2 = UsesLevel2(nav_case);
@@ -160,15 +169,16 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
     res.last_level1 = std::move(l1);
     res.last_level2 = std::move(l2_here);
 
-    PACE_RETURN_IF_ERROR(mppi.Plan({Pose2D{0.0, 0.0, 0.0}, velocity}, *costmap, goals, &plan).WithPrefix("episode plan"));
-    velocity = plan.command;
+    const planner::PlannerState state{Pose2D{0.0, 0.0, 0.0}, robot.twist(), robot.actual().steer};
+    PACE_RETURN_IF_ERROR(mppi.Plan(state, *costmap, goals, &plan).WithPrefix("episode plan"));
+    robot.Command(plan.control);
     ++res.steps;
 
     bool ended = false;
     for (int i = 0; i < config.substeps; ++i) {
-      pose.x += velocity.v * std::cos(pose.theta) * h;
-      pose.y += velocity.v * std::sin(pose.theta) * h;
-      pose.theta = WrapAngle(pose.theta + velocity.omega * h);
+      robot.Advance(h);
+      res.driven_m += std::fabs(robot.actual().v) * h;
+      pose = robot.pose();
       t += h;
       if (world.DiscCollides(pose.position(), config.robot_radius_m)) {
         res.collided = true;

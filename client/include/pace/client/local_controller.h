@@ -15,6 +15,7 @@
 
 #include <memory>
 #include <optional>
+#include <string>
 
 #include "pace/client/robot_client.h"
 #include "pace/planner/costmap.h"
@@ -23,14 +24,18 @@
 namespace pace::client {
 
 struct LocalControllerConfig {
-  planner::PlannerConfig planner;  // Log-MPPI settings (paper defaults)
+  planner::PlannerConfig planner;  // Log-MPPI settings (paper defaults) and the robot's motion model
   planner::CostmapConfig costmap = planner::LidarCostmap();  // half-cell lethal margin (Level-1 is LiDAR)
 
+  // The settings for a named robot (planner/presets.h: paper-car, f1tenth, diff-drive, ideal-unicycle):
+  // its motion model, limits and planner noise, top speed v_max_mps (the preset's own when 0), its radius.
+  static StatusOr<LocalControllerConfig> ForRobot(const std::string& preset, double v_max_mps = 0.0);
   Status Validate() const;
 };
 
 struct ControlOutput {
-  Twist2D command;
+  Twist2D command;              // speed and yaw rate (a differential drive sends this)
+  planner::Control control;     // the model's own command (a car sends speed and steering angle)
   bool used_forecast = false;   // planned with Level-2 and G2
   bool stopped = false;         // emergency stop
   double forecast_age_ms = -1;  // of the forecast used
@@ -41,9 +46,11 @@ class LocalController {
   static StatusOr<std::unique_ptr<LocalController>> Create(const LocalControllerConfig& config);
 
   // `latest`: the newest observation (its grid, G1, pose); `pose_now`: odometry pose now; `current`: the
-  // command being executed; `forecast`: RobotClient::FreshForecast().
+  // speed and yaw rate being executed, `current_steering_rad` the steering angle (a car);
+  // `forecast`: RobotClient::FreshForecast().
   StatusOr<ControlOutput> Step(const RobotObservation& latest, const Pose2D& pose_now, const Twist2D& current,
-                               const std::optional<ReceivedForecast>& forecast, bool emergency_stopped);
+                               const std::optional<ReceivedForecast>& forecast, bool emergency_stopped,
+                               double current_steering_rad = 0.0);
 
  private:
   explicit LocalController(const LocalControllerConfig& config) : config_(config) {}

@@ -17,8 +17,19 @@
 //   goal       sum_t goal_weight * dt * D(p_t), with D frozen at p_tc after a collision (the robot would
 //              have stopped at the wall; positions computed through the wall must not earn progress).
 //   terminal   terminal_weight * D(p_{N-1}) for rollouts that neither collided nor reached the goal.
-//   control    sum_t control_weight_v (v_t - v_{t-1})^2 + control_weight_omega (w_t - w_{t-1})^2,
-//              with (v_{-1}, w_{-1}) the robot's current command: penalises jerky sequences.
+//   control    sum_t control_weight_v (v_t - v_{t-1})^2 + control_weight_omega (s_t - s_{t-1})^2,
+//              with s the model's second channel (yaw rate or steering angle, motion_model.h) and
+//              (v_{-1}, s_{-1}) the robot's current command: penalises jerky sequences.
+//   braking    sum_{t < min(tc, H)} braking_weight * dt * v_t^2 over the states that stand on a known cell
+//              while their stopping point does not: the point StoppingDistance(v_t) + braking_margin_m
+//              ahead, along the heading bent by half the turn the current curvature makes over that
+//              distance, is unknown or outside the map. H = braking_horizon_steps. Why: a robot must not
+//              drive faster than it can stop within what it knows. Unknown space is not an obstacle (the
+//              planner must plan into it), but an occluded corner can hide a wall right behind the
+//              visibility boundary; a robot that cannot brake or turn in time (acceleration limits, a car's
+//              turning radius) then hits it. A Level-2 forecast turns unknown cells into known ones, which
+//              is how it buys speed (planner/README.md, "Safe speed"). Zero for a model with unlimited
+//              deceleration (it stops at once).
 //
 // Goal distance with the Level-1 subgoal G1 and, when present, the Level-2 subgoal G2 (paper section
 // "Local Planner and Cost Function Parameters": the distance-to-goal cost incorporates both):
@@ -54,6 +65,7 @@
 #include "pace/core/pose.h"
 #include "pace/core/status.h"
 #include "pace/planner/costmap.h"
+#include "pace/planner/motion_model.h"
 
 namespace pace::planner {
 
@@ -78,6 +90,11 @@ struct CostWeights {
   double control_weight_v = 0.5;     // per (m/s)^2 of speed change between steps
   double control_weight_omega = 0.5; // per (rad/s)^2 of yaw-rate change between steps
   double level1_goal_share = 0.3;    // beta of the G1/G2 blend, in [0, 0.5)
+  // Braking term (see the header comment): weight per (m/s)^2 per second, steps charged, and the clearance
+  // kept between the stopping point and unknown space (the robot's radius). Weight 0 disables it.
+  double braking_weight = 1000.0;
+  int braking_horizon_steps = 20;    // 2 s at dt 0.1
+  double braking_margin_m = 0.3;
   double goal_tolerance_m = 0.3;     // a rollout within this of the final goal has reached it
 
   Status Validate(const std::string& prefix = "cost") const;
@@ -140,8 +157,15 @@ void AddTerminalCost(const GoalGeometry& g, const CostWeights& w, const Eigen::A
                      const Eigen::ArrayXXf& y, const Eigen::ArrayXi& first_collision,
                      const Eigen::ArrayXi& reached, int k0, int k1, Eigen::ArrayXf& cost);
 
-// Adds the control-smoothness term.
-void AddControlCost(const CostWeights& w, const Twist2D& previous, const Eigen::ArrayXXf& v,
-                    const Eigen::ArrayXXf& omega, int k0, int k1, Eigen::ArrayXf& cost);
+// Adds the control-smoothness term on the model's two channels (v, steer).
+void AddControlCost(const CostWeights& w, const Control& previous, const Eigen::ArrayXXf& v,
+                    const Eigen::ArrayXXf& steer, int k0, int k1, Eigen::ArrayXf& cost);
+
+// Adds the braking term (header comment). `omega` is the yaw rate of each state (motion_model.h,
+// YawRateBatch); reads first_collision and, when given, arrival (steps after it are not charged).
+void AddBrakingCost(const Costmap& map, const MotionModel& model, const CostWeights& w, double dt,
+                    const Eigen::ArrayXXf& x, const Eigen::ArrayXXf& y, const Eigen::ArrayXXf& theta,
+                    const Eigen::ArrayXXf& v, const Eigen::ArrayXXf& omega, const Eigen::ArrayXi& first_collision,
+                    int k0, int k1, Eigen::ArrayXf& cost, const Eigen::ArrayXi* arrival = nullptr);
 
 }  // namespace pace::planner

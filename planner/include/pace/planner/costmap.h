@@ -41,6 +41,7 @@
 // Threading: immutable after construction; concurrent CostAt calls are safe.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -100,6 +101,15 @@ class Costmap {
     if (!(fc >= 0.0f && fr >= 0.0f && fc < width_f_ && fr < height_f_)) return outside_cost_;
     return costs_[static_cast<size_t>(static_cast<int>(fr)) * width_ + static_cast<int>(fc)];
   }
+  // Whether the point's cell is known (observed by Level-1 or given by Level-2, free or occupied): false
+  // on unknown cells and outside the grid. The braking term (cost_terms.h) keeps stopping points on known
+  // cells.
+  bool KnownAt(float x, float y) const {
+    const float fc = x * inv_resolution_ + half_width_;
+    const float fr = y * inv_resolution_ + half_height_;
+    if (!(fc >= 0.0f && fr >= 0.0f && fc < width_f_ && fr < height_f_)) return false;
+    return known_[static_cast<size_t>(static_cast<int>(fr)) * width_ + static_cast<int>(fc)] != 0;
+  }
   float CellCost(int row, int col) const { return costs_[static_cast<size_t>(row) * width_ + col]; }
   // All cell costs, row-major (row 0 = most negative y), width() x height().
   const std::vector<float>& costs() const { return costs_; }
@@ -123,6 +133,7 @@ class Costmap {
   float height_f_ = 0.0f;
   float outside_cost_ = 0.0f;
   std::vector<float> costs_;
+  std::vector<uint8_t> known_;  // 1 where the merged class is not unknown
   OccupancyGrid merged_;
 };
 

@@ -3,14 +3,16 @@
 // Frame: everything is in the robot frame of the grid the costmap was built from (pace/core/grid.h).
 // Grids arrive robot-centred, so right after a new grid the robot's pose is (0, 0, 0); between grids the
 // client passes its pose relative to that grid (odometry since the observation). Subgoals G1 / G2 and the
-// returned trajectory are in the same frame. The warm-started control sequence is body-frame (v, omega),
+// returned trajectory are in the same frame. The warm-started control sequence is body-frame (v, steer),
 // so it carries over unchanged when the grid, and with it the frame, is replaced.
 //
-// One Plan() call = `iterations_per_plan` Log-MPPI iterations (REFERENCE section 3):
-//   1. K rollouts of N steps: rollout 0 is the nominal sequence U itself (noise-free), rows 1..17 the
-//      recovery rollouts (PlannerConfig::recovery_rollouts: turn in place, then U; or stop), the rest
-//      U + du with du normal-log-normal (pace/planner/noise.h); every sampled sequence is clamped to the
-//      unicycle limits (pace/planner/unicycle.h) and rolled out by forward Euler.
+// One Plan() call = `iterations_per_plan` Log-MPPI iterations (Mohamed et al., RA-L 2022):
+//   1. K rollouts of N steps in the motion model's own control space (pace/planner/motion_model.h: speed
+//      and yaw rate for a differential drive, speed and steering angle for a car): rollout 0 is the
+//      nominal sequence U itself (noise-free), the next rows the recovery rollouts
+//      (PlannerConfig::recovery_rollouts, pace/planner/recovery.h: turn in place or at full lock, back
+//      up, or stop), the rest U + du with du normal-log-normal (pace/planner/noise.h); every sampled
+//      sequence is clamped to the model's limits and rolled out by forward Euler.
 //   2. Cost S_k per rollout (pace/planner/cost_terms.h).
 //   3. Weights w_k = exp(-(S_k - min S) / lambda) / sum_j exp(-(S_j - min S) / lambda).
 //   4. U <- sum_k w_k V_k, with V_k the clamped sampled sequence U + du_k (clamping first keeps the update
@@ -26,7 +28,7 @@
 //   if (!planner.ok()) return planner.status();
 //   pace::planner::PlanResult result;
 //   PACE_RETURN_IF_ERROR((*planner)->Plan({pose, last_command}, costmap, {g1, g2}, &result));
-//   robot.Send(result.command);
+//   robot.Send(result.command);          // a car: result.control (speed, steering angle)
 //
 // Threading: a planner object belongs to one caller thread. With num_threads > 1 it owns a persistent
 // pool; rollouts are split into fixed 64-row blocks and the noise of row k is a function of (seed,
@@ -48,7 +50,8 @@
 #include "pace/planner/goal_field.h"
 #include "pace/planner/noise.h"
 #include "pace/planner/savitzky_golay.h"
-#include "pace/planner/unicycle.h"
+#include "pace/planner/motion_model.h"
+#include "pace/planner/recovery.h"
 
 namespace pace::planner {
 
@@ -66,8 +69,8 @@ struct PlannerConfig {
   int sg_order = 2;             // Savitzky-Golay polynomial order
   int num_threads = 1;          // rollout threads, the caller included
   uint64_t seed = 1;            // noise seed
-  NoiseConfig noise;            // std [0.5, 0.1] (paper), log-normal multiplier
-  UnicycleLimits limits;        // velocity / acceleration limits
+  NoiseConfig noise;            // std [0.5, 0.1] (paper) of (v, steer), log-normal multiplier
+  MotionModel model;            // kind and limits (default: forward-only differential drive, 2 m/s, 2 rad/s)
   CostWeights cost;             // goal 200, obstacle 50 (paper) and the rest
   // Distance in the goal and terminal terms: geodesic over the costmap (goal_field.h) or straight line.
   // Geodesic is the default: the straight line traps the robot in front of walls when G2 lies round a
@@ -80,11 +83,11 @@ struct PlannerConfig {
   // advances (the farthest observed point of the way, as the oracle and the robot client give it): a fixed
   // G1 that the robot has passed fails the check, so disable it for fixed goals.
   bool check_g2 = true;
-  // Recovery rollouts (planner/README.md, "Recovery"): rows 1..17 of every iteration are not U + noise but
-  // "turn in place, then resume U": v = 0 and omega = +-omega_max for m steps (m in kRecoveryTurnSteps, both
-  // signs), then U from its start with the usual noise; one more row stops for the whole horizon. Noise
-  // around U cannot find these: with a v std of 0.5 m/s and an omega std of 0.1 rad/s every sample of a
-  // robot at 3 m/s in front of a wall still runs into it.
+  // Recovery rollouts (planner/README.md, "Recovery"; rows in recovery.h): rows 1.. of every iteration are
+  // not U + noise but "turn in place (a car: full lock; and back up where it can reverse), then resume
+  // U", and one row that stops (or slows to v_min) for the whole horizon. Noise around U cannot find
+  // these: with a v std of 0.5 m/s and an omega std of 0.1 rad/s every sample of a robot at 3 m/s in
+  // front of a wall still runs into it.
   bool recovery_rollouts = true;
   // Safe fallback: when the rollout of the optimised U reaches a lethal cell within fallback_steps (before
   // arrival at a final goal), U is replaced by the cheapest sampled rollout that never does, or, when every
@@ -113,11 +116,17 @@ struct PlannerConfig {
 // The robot's state at the start of the control period, in the grid's frame.
 struct PlannerState {
   Pose2D pose;        // pose relative to the grid the costmap was built from
-  Twist2D velocity;   // the command being executed (reference for acceleration limits and control cost)
+  Twist2D velocity;   // the speed and yaw rate being executed (reference for the rate limits and control cost)
+  double steering_rad = 0.0;  // kAckermann: the steering angle being executed (velocity.omega is ignored)
+  // The command being executed in the model's control space.
+  Control control(const MotionModel& model) const {
+    return {velocity.v, model.kind == MotionModelKind::kAckermann ? steering_rad : velocity.omega};
+  }
 };
 
 struct PlanResult {
-  Twist2D command;                 // U[0]: send this now
+  Twist2D command;                 // U[0] as speed and yaw rate: send this now (a differential drive)
+  Control control;                 // U[0] in the model's control space (a car: speed and steering angle)
   std::vector<Pose2D> trajectory;  // N + 1 poses: the state, then the rollout of the optimised U
   std::vector<Twist2D> controls;   // the N optimised controls (before the warm-start shift)
   double min_cost = 0.0;           // cheapest sampled rollout's cost
@@ -129,9 +138,6 @@ struct PlanResult {
   bool stall_recovery = false;  // this call used the stall-recovery collision horizon (PlannerConfig)
 };
 
-// Turn-in-place lengths of the recovery rollouts, in steps (0.2 .. 3.2 rad at 2 rad/s and 0.1 s).
-inline constexpr int kRecoveryTurnSteps[] = {1, 2, 3, 4, 6, 8, 11, 16};
-inline constexpr int kRecoveryRows = 2 * static_cast<int>(sizeof(kRecoveryTurnSteps) / sizeof(int)) + 1;
 
 // w_k = exp(-(S_k - min S) / lambda), normalised to sum 1, in place; returns min S. Non-finite costs get
 // weight 0; if every cost is non-finite the weights are uniform.
@@ -182,15 +188,17 @@ class LogMppiPlanner {
   PlannerState state_;
   bool lethal_start_ = false;        // this call's robot stands on a lethal cell
   LethalStart lethal_start_value_;   // its position and cost (AddObstacleCost's `start`)
-  int stalled_calls_ = 0;            // consecutive calls below stall_speed_mps (stall recovery)
-  int stall_hold_left_ = 0;          // calls left with the stall-recovery horizon
+  StallDetector stall_;              // stall recovery's trigger (recovery.h)
   int last_free_rollouts_ = -1;      // collision-free rollouts of the previous call, -1: none yet
   CostWeights active_cost_;          // config_.cost, with the stall-recovery horizon when it is on
   GoalGeometry goals_;
   GoalField goal_field_;  // recomputed once per Plan() when goal_metric == kGeodesic
 
   // Batch buffers, rollouts x steps, allocated once in the constructor.
-  Eigen::ArrayXXf v_, w_, x_, y_, theta_;
+  // v_, w_: the model's channels (speed, steer). With rate limits, v_avg_ and omega_ are the step averages
+  // the rollout moves with (StepAverageBatch); without, omega_ is the yaw rate of a car and a
+  // differential drive uses v_, w_ themselves.
+  Eigen::ArrayXXf v_, w_, v_avg_, omega_, x_, y_, theta_;
   Eigen::ArrayXf costs_, weights_;
   Eigen::ArrayXi first_collision_, reached_, arrival_;
   Eigen::ArrayXf u_v_, u_w_, smooth_v_, smooth_w_;

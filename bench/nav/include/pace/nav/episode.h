@@ -40,6 +40,7 @@
 #include "pace/core/status.h"
 #include "pace/planner/costmap.h"
 #include "pace/planner/goal_field.h"
+#include "pace/planner/presets.h"
 #include "pace/sim/level2.h"
 #include "pace/sim/lidar.h"
 #include "pace/sim/oracle.h"
@@ -75,23 +76,30 @@ class ForecastSource {
 };
 
 struct EpisodeConfig {
-  double max_speed_mps = 3.0;          // planner's v_max (the paper's 2 and 3 m/s)
-  double max_yaw_rate_rps = 2.0;       // planner's |omega| limit (planner default)
+  double max_speed_mps = 3.0;          // top speed of the robot and its planner (the paper's 2 and 3 m/s)
+  // The robot (planner/presets.h): motion model and limits for the planner and for the simulated robot,
+  // which integrates the same model at `substeps` per period with its actuators' rate limits and
+  // `actuation_delay_s` (planner/plant.h). Its top speed is max_speed_mps.
+  planner::RobotPreset robot = planner::FindRobotPreset("f1tenth").value();
+  double actuation_delay_s = 0.0;      // command delay of the simulated robot (0: the preset's own)
   double goal_tolerance_m = 0.5;       // success radius around the path's end
   double robot_radius_m = 0.3;         // disc robot (sim and planner)
   double time_limit_factor = 3.0;      // time limit = factor * path length / max speed + margin
   double time_limit_margin_s = 10.0;   // see time_limit_factor
   double control_period_s = 0.1;       // command held this long (paper: dt 0.1)
-  int substeps = 10;                   // Euler integration and collision checks per period
+  int substeps = 10;                   // plant integration steps and collision checks per period
   int level2_period_steps = 1;         // Level-2 (GT or forecast) refreshed every this many periods
   int num_rollouts = 1024;             // planner rollouts (planner default)
   planner::GoalMetric goal_metric = planner::GoalMetric::kGeodesic;  // planner goal distance (planner default)
   int collision_horizon_steps = 0;     // planner cost.collision_horizon_steps (0: whole horizon, the default)
+  double braking_weight = planner::CostWeights{}.braking_weight;  // planner cost.braking_weight (safe speed)
   bool record_trajectory = true;       // keep the poses (for the gallery)
   sim::LidarConfig lidar;              // 1440 beams, 12 m, 240 x 240 at 0.1 m
   sim::Level2Config level2;            // frontier spacing 0.5 m
   sim::OracleConfig oracle;            // turn detection, G1 / G2 walk
-  planner::CostmapConfig costmap = planner::LidarCostmap();  // half-cell lethal margin; inflation, unknown and outside 0.2
+  planner::CostmapConfig costmap = planner::LidarCostmap();  // inflation, unknown and outside 0.2
+  // Lethal margin beyond the radius, cells; < 0: the robot preset's (1 for the cars, 0.5 otherwise).
+  double lethal_margin_cells = -1.0;
 
   Status Validate() const;
   double TimeLimit(double path_length_m) const {
@@ -115,6 +123,7 @@ struct EpisodeResult {
   double time_limit_s = 0.0;
   double path_length_m = 0.0;
   double progress_m = 0.0;           // last progress along the path
+  double driven_m = 0.0;             // distance the robot drove (odometry), for mean speed = driven_m / time_s
   double final_distance_m = 0.0;     // distance to the goal at the end
   int steps = 0;                     // control periods run
   int forecasts = 0;                 // forecaster calls

@@ -1,0 +1,58 @@
+// pace/planner/presets.h — named robots: a motion model with its limits, the planner noise that suits
+// its control space, its footprint and actuation delay, and where the numbers come from.
+//
+//   paper-car       the paper's authors' simulated car: kinematic bicycle, wheelbase 0.32 m, steering
+//                   |delta| <= 0.524 rad, speed 0.5 .. v_max (it can neither stop nor reverse), the
+//                   commanded speed applied at once (their navigation experiments' dynamics and config).
+//   f1tenth         F1TENTH hardware limits (f1tenth_gym, f110_env.py): wheelbase 0.33 m, |delta| <= 0.4189
+//                   rad, |d delta/dt| <= 3.2 rad/s, |a| <= 9.51 m/s^2 (below v_switch 7.319 m/s, so the
+//                   whole range used here), reverse down to -5 m/s.
+//   diff-drive      Nav2's MPPI controller defaults (optimizer.cpp; the velocity smoother agrees):
+//                   v -0.35 .. v_max, |omega| <= 1.9 rad/s, |a| <= 3 m/s^2, |alpha| <= 3.5 rad/s^2.
+//   ideal-unicycle  the unlimited unicycle this project used first: v 0 .. v_max, |omega| <= 2 rad/s,
+//                   speed and yaw rate change at once. Kept for comparison: it stops and pivots for free,
+//                   so occluded corners cost it nothing.
+// Every preset is a disc of radius 0.3 m for collision (the F1TENTH car is 0.58 x 0.31 m), and v_max is
+// set by the caller (the evaluation's --speeds); `v_max_mps` here is the preset's default top speed.
+//
+//   auto robot = pace::planner::FindRobotPreset("f1tenth");
+//   if (!robot.ok()) return robot.status();              // names the presets there are
+//   pace::planner::PlannerConfig pc; robot->ApplyTo(pc, /*v_max_mps=*/3.0);
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "pace/core/status.h"
+#include "pace/planner/costmap.h"
+#include "pace/planner/motion_model.h"
+#include "pace/planner/noise.h"
+
+namespace pace::planner {
+
+struct PlannerConfig;
+
+struct RobotPreset {
+  std::string name;
+  MotionModel model;              // limits; v_max_mps is the default top speed
+  NoiseConfig noise;              // std of (v, steer) for the planner
+  double robot_radius_m = 0.3;    // collision disc
+  // Costmap lethal margin beyond the radius on LiDAR-built maps, in cells (costmap.h): the cars cut corners
+  // at speed and need one cell, the differential drives half of one (planner/README.md, "Robot presets").
+  double lethal_margin_cells = kLidarLethalMarginCells;
+  double actuation_delay_s = 0.0; // the simulated robot's command delay (plant.h)
+  std::string source;             // where the limits come from
+
+  // The preset's model and noise into `config`, with top speed v_max_mps (> 0; keeps the preset's when 0).
+  void ApplyTo(PlannerConfig& config, double v_max_mps = 0.0) const;
+  // The model with top speed v_max_mps (the preset's own when 0).
+  MotionModel ModelAt(double v_max_mps) const;
+};
+
+const std::vector<RobotPreset>& RobotPresets();
+// "paper-car, f1tenth, diff-drive, ideal-unicycle".
+std::string RobotPresetNames();
+// NOT_FOUND naming the presets there are.
+StatusOr<RobotPreset> FindRobotPreset(const std::string& name);
+
+}  // namespace pace::planner

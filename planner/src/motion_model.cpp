@@ -1,0 +1,269 @@
+#include "pace/planner/motion_model.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "internal/fast_math.h"
+#include "pace/core/config.h"
+
+namespace pace::planner {
+
+const char* MotionModelKindName(MotionModelKind kind) {
+  return kind == MotionModelKind::kAckermann ? "ackermann" : "diff-drive";
+}
+
+MotionModel MotionModel::DiffDrive(double v_max_mps, double omega_max_rps) {
+  MotionModel m;
+  m.kind = MotionModelKind::kDiffDrive;
+  m.v_max_mps = v_max_mps;
+  m.omega_max_rps = omega_max_rps;
+  return m;
+}
+
+MotionModel MotionModel::Ackermann(double wheelbase_m, double steer_max_rad, double steer_rate_max_rps) {
+  MotionModel m;
+  m.kind = MotionModelKind::kAckermann;
+  m.wheelbase_m = wheelbase_m;
+  m.steer_max_rad = steer_max_rad;
+  m.steer_rate_max_rps = steer_rate_max_rps;
+  return m;
+}
+
+double MotionModel::YawRate(const Control& u) const {
+  if (kind == MotionModelKind::kDiffDrive) return u.steer;
+  return u.v * std::tan(u.steer) / wheelbase_m;
+}
+
+double MotionModel::MinTurningRadius() const {
+  if (kind == MotionModelKind::kDiffDrive) return 0.0;
+  return wheelbase_m / std::tan(steer_max_rad);
+}
+
+double MotionModel::StoppingDistance(double v) const {
+  const double slowest = std::max(v_min_mps, 0.0);
+  const double speed = std::fabs(v);
+  if (decel_max_mps2 <= 0.0 || speed <= slowest) return 0.0;
+  return (speed * speed - slowest * slowest) / (2.0 * decel_max_mps2);
+}
+
+Status MotionModel::Validate(const std::string& prefix) const {
+  if (kind != MotionModelKind::kDiffDrive && kind != MotionModelKind::kAckermann) {
+    return InvalidArgumentError(prefix + ".kind = " + std::to_string(static_cast<int>(kind)) +
+                                " must be kDiffDrive or kAckermann");
+  }
+  PACE_RETURN_IF_ERROR(CheckFinite(prefix + ".v_min_mps", v_min_mps));
+  PACE_RETURN_IF_ERROR(CheckPositive(prefix + ".v_max_mps", v_max_mps));
+  if (v_min_mps > v_max_mps) {
+    return InvalidArgumentError(prefix + ".v_min_mps = " + std::to_string(v_min_mps) +
+                                " must be <= v_max_mps = " + std::to_string(v_max_mps));
+  }
+  PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".accel_max_mps2", accel_max_mps2));
+  PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".decel_max_mps2", decel_max_mps2));
+  if (kind == MotionModelKind::kDiffDrive) {
+    PACE_RETURN_IF_ERROR(CheckPositive(prefix + ".omega_max_rps", omega_max_rps));
+    PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".alpha_max_rps2", alpha_max_rps2));
+  } else {
+    PACE_RETURN_IF_ERROR(CheckPositive(prefix + ".wheelbase_m", wheelbase_m));
+    PACE_RETURN_IF_ERROR(CheckInRange(prefix + ".steer_max_rad", steer_max_rad, 1e-3, 1.4));
+    PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".steer_rate_max_rps", steer_rate_max_rps));
+  }
+  return Status::Ok();
+}
+
+Pose2D StepUnicycle(const Pose2D& pose, const Twist2D& u, double dt) {
+  return {pose.x + u.v * std::cos(pose.theta) * dt, pose.y + u.v * std::sin(pose.theta) * dt,
+          pose.theta + u.omega * dt};
+}
+
+Pose2D StepModel(const MotionModel& model, const Pose2D& pose, const Control& u, double dt) {
+  return StepUnicycle(pose, ToTwist(model, u), dt);
+}
+
+namespace {
+
+// The speed window reachable from `previous` in one step: growing |v| by at most accel dt, shrinking it by
+// at most decel dt (a bound of 0 is unlimited), intersected with [lo_abs, hi_abs]. A previous speed outside
+// the box snaps to its nearest bound (the velocity limit is the hard one).
+inline void SpeedWindow(float lo_abs, float hi_abs, float up_step, float down_step, float previous, float* lo,
+                        float* hi) {
+  constexpr float kInf = 3.0e38f;
+  const bool forward = previous >= 0.0f;
+  const float below = forward ? down_step : up_step;  // how far v may fall
+  const float above = forward ? up_step : down_step;  // how far v may rise
+  const float l = below > 0.0f ? previous - below : -kInf;
+  const float h = above > 0.0f ? previous + above : kInf;
+  *lo = std::max(lo_abs, std::min(l, hi_abs));
+  *hi = std::min(hi_abs, std::max(h, lo_abs));
+}
+
+inline void SymmetricWindow(float bound, float rate_step, float previous, float* lo, float* hi) {
+  constexpr float kInf = 3.0e38f;
+  const float l = rate_step > 0.0f ? previous - rate_step : -kInf;
+  const float h = rate_step > 0.0f ? previous + rate_step : kInf;
+  *lo = std::max(-bound, std::min(l, bound));
+  *hi = std::min(bound, std::max(h, -bound));
+}
+
+}  // namespace
+
+Control ClampControl(const MotionModel& model, const Control& u, const Control& previous, double dt) {
+  float lo, hi;
+  SpeedWindow(static_cast<float>(model.v_min_mps), static_cast<float>(model.v_max_mps),
+              static_cast<float>(model.accel_max_mps2 * dt), static_cast<float>(model.decel_max_mps2 * dt),
+              static_cast<float>(previous.v), &lo, &hi);
+  Control out;
+  out.v = std::clamp(u.v, static_cast<double>(lo), static_cast<double>(hi));
+  SymmetricWindow(static_cast<float>(model.steer_max()), static_cast<float>(model.steer_rate_max() * dt),
+                  static_cast<float>(previous.steer), &lo, &hi);
+  out.steer = std::clamp(u.steer, static_cast<double>(lo), static_cast<double>(hi));
+  return out;
+}
+
+void ClampBatch(const MotionModel& model, const Control& previous, double dt, int k0, int k1, Eigen::ArrayXXf& v,
+                Eigen::ArrayXXf& steer) {
+  const Eigen::Index rows = v.rows();
+  const int n = k1 - k0;
+  const float v_lo = static_cast<float>(model.v_min_mps), v_hi = static_cast<float>(model.v_max_mps);
+  const float up = static_cast<float>(model.accel_max_mps2 * dt), down = static_cast<float>(model.decel_max_mps2 * dt);
+  const float bound = static_cast<float>(model.steer_max());
+  const float rate = static_cast<float>(model.steer_rate_max() * dt);
+  // Written on raw pointers, rollouts inner, so the loops vectorise.
+  for (Eigen::Index t = 0; t < v.cols(); ++t) {
+    float* vc = v.data() + t * rows + k0;
+    float* sc = steer.data() + t * rows + k0;
+    if (t == 0) {
+      float lo, hi;
+      SpeedWindow(v_lo, v_hi, up, down, static_cast<float>(previous.v), &lo, &hi);
+      for (int i = 0; i < n; ++i) vc[i] = std::min(std::max(vc[i], lo), hi);
+      SymmetricWindow(bound, rate, static_cast<float>(previous.steer), &lo, &hi);
+      for (int i = 0; i < n; ++i) sc[i] = std::min(std::max(sc[i], lo), hi);
+      continue;
+    }
+    const float* vp = vc - rows;
+    const float* sp = sc - rows;
+    for (int i = 0; i < n; ++i) {
+      float lo, hi;
+      SpeedWindow(v_lo, v_hi, up, down, vp[i], &lo, &hi);
+      vc[i] = std::min(std::max(vc[i], lo), hi);
+      SymmetricWindow(bound, rate, sp[i], &lo, &hi);
+      sc[i] = std::min(std::max(sc[i], lo), hi);
+    }
+  }
+}
+
+void YawRateBatch(const MotionModel& model, const Eigen::ArrayXXf& v, const Eigen::ArrayXXf& steer, int k0, int k1,
+                  Eigen::ArrayXXf& omega) {
+  const Eigen::Index rows = v.rows();
+  const int n = k1 - k0;
+  if (model.kind == MotionModelKind::kDiffDrive) {
+    for (Eigen::Index t = 0; t < v.cols(); ++t) omega.col(t).segment(k0, n) = steer.col(t).segment(k0, n);
+    return;
+  }
+  const float inv_l = static_cast<float>(1.0 / model.wheelbase_m);
+  for (Eigen::Index t = 0; t < v.cols(); ++t) {
+    const float* vc = v.data() + t * rows + k0;
+    const float* sc = steer.data() + t * rows + k0;
+    float* wc = omega.data() + t * rows + k0;
+    for (int i = 0; i < n; ++i) {
+      float s, c;
+      internal::FastSinCos(sc[i], &s, &c);
+      wc[i] = vc[i] * s / c * inv_l;  // |delta| <= 1.4 rad keeps cos > 0.17
+    }
+  }
+}
+
+bool HasRateLimits(const MotionModel& model) {
+  return model.accel_max_mps2 > 0.0 || model.decel_max_mps2 > 0.0 || model.steer_rate_max() > 0.0;
+}
+
+namespace {
+// The step average of a channel ramping from `prev` to `now` at `step` per control step (<= 0: at once).
+inline float RampAverage(float prev, float now, float step) {
+  if (step <= 0.0f) return now;
+  const float delta = now - prev;
+  const float r = std::min(std::abs(delta) / step, 1.0f);
+  return now - 0.5f * delta * r;
+}
+// The speed ramps at the acceleration bound when |v| grows, at the deceleration bound when it shrinks.
+inline float SpeedStep(float prev, float now, float up, float down) {
+  const bool growing = std::abs(now) > std::abs(prev) && ((now >= 0.0f) == (prev >= 0.0f));
+  return growing ? up : down;
+}
+}  // namespace
+
+Twist2D StepAverageTwist(const MotionModel& model, const Control& previous, const Control& u, double dt) {
+  const float up = static_cast<float>(model.accel_max_mps2 * dt), down = static_cast<float>(model.decel_max_mps2 * dt);
+  const float pv = static_cast<float>(previous.v), v = static_cast<float>(u.v);
+  const float va = RampAverage(pv, v, SpeedStep(pv, v, up, down));
+  const float sa = RampAverage(static_cast<float>(previous.steer), static_cast<float>(u.steer),
+                               static_cast<float>(model.steer_rate_max() * dt));
+  return ToTwist(model, {va, sa});
+}
+
+void StepAverageBatch(const MotionModel& model, const Control& previous, double dt, const Eigen::ArrayXXf& v,
+                      const Eigen::ArrayXXf& steer, int k0, int k1, Eigen::ArrayXXf& v_avg, Eigen::ArrayXXf& omega) {
+  const Eigen::Index rows = v.rows();
+  const int n = k1 - k0;
+  const float up = static_cast<float>(model.accel_max_mps2 * dt), down = static_cast<float>(model.decel_max_mps2 * dt);
+  const float rate = static_cast<float>(model.steer_rate_max() * dt);
+  const bool car = model.kind == MotionModelKind::kAckermann;
+  const float inv_l = static_cast<float>(1.0 / model.wheelbase_m);
+  const float pv0 = static_cast<float>(previous.v), ps0 = static_cast<float>(previous.steer);
+  for (Eigen::Index t = 0; t < v.cols(); ++t) {
+    const float* vc = v.data() + t * rows + k0;
+    const float* sc = steer.data() + t * rows + k0;
+    float* va = v_avg.data() + t * rows + k0;
+    float* wc = omega.data() + t * rows + k0;
+    for (int i = 0; i < n; ++i) {
+      const float pv = t == 0 ? pv0 : vc[i - rows];
+      const float ps = t == 0 ? ps0 : sc[i - rows];
+      const float vm = RampAverage(pv, vc[i], SpeedStep(pv, vc[i], up, down));
+      const float sm = RampAverage(ps, sc[i], rate);
+      va[i] = vm;
+      if (car) {
+        float s, c;
+        internal::FastSinCos(sm, &s, &c);
+        wc[i] = vm * s / c * inv_l;
+      } else {
+        wc[i] = sm;
+      }
+    }
+  }
+}
+
+namespace {
+// One Euler step for n rows; the columns are distinct, which __restrict tells the vectoriser.
+void StepColumn(int n, float dt, const float* __restrict th_prev, const float* __restrict x_prev,
+                const float* __restrict y_prev, const float* __restrict v, const float* __restrict w,
+                float* __restrict x, float* __restrict y, float* __restrict th) {
+  for (int i = 0; i < n; ++i) {
+    float s, c;
+    internal::FastSinCos(th_prev[i], &s, &c);
+    x[i] = x_prev[i] + dt * v[i] * c;
+    y[i] = y_prev[i] + dt * v[i] * s;
+    th[i] = th_prev[i] + dt * w[i];
+  }
+}
+}  // namespace
+
+void RolloutBatch(const Pose2D& start, double dt, const Eigen::ArrayXXf& v, const Eigen::ArrayXXf& omega, int k0,
+                  int k1, Eigen::ArrayXXf& x, Eigen::ArrayXXf& y, Eigen::ArrayXXf& theta) {
+  const int n = k1 - k0;
+  const float fdt = static_cast<float>(dt);
+  const Eigen::Index steps = v.cols();
+  if (steps == 0 || n <= 0) return;
+  // Step 0 starts from the common pose: cos/sin once for all rows.
+  const float c0 = static_cast<float>(std::cos(start.theta)) * fdt;
+  const float s0 = static_cast<float>(std::sin(start.theta)) * fdt;
+  x.col(0).segment(k0, n) = static_cast<float>(start.x) + c0 * v.col(0).segment(k0, n);
+  y.col(0).segment(k0, n) = static_cast<float>(start.y) + s0 * v.col(0).segment(k0, n);
+  theta.col(0).segment(k0, n) = static_cast<float>(start.theta) + fdt * omega.col(0).segment(k0, n);
+  const Eigen::Index rows = v.rows();
+  for (Eigen::Index t = 1; t < steps; ++t) {
+    const Eigen::Index prev = (t - 1) * rows + k0, now = t * rows + k0;
+    StepColumn(n, fdt, theta.data() + prev, x.data() + prev, y.data() + prev, v.data() + now,
+               omega.data() + now, x.data() + now, y.data() + now, theta.data() + now);
+  }
+}
+
+}  // namespace pace::planner

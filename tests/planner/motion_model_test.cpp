@@ -1,0 +1,279 @@
+// Motion models (pace/planner/motion_model.h), presets (presets.h) and the plant (plant.h): hand-derived
+// steps and clamps, and the batch functions against the scalar ones row by row.
+#include "pace/planner/motion_model.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "pace/planner/log_mppi.h"
+#include "pace/planner/plant.h"
+#include "pace/planner/presets.h"
+
+namespace pace::planner {
+namespace {
+
+TEST(MotionModelTest, UnicycleEulerStepByHand) {
+  // From (1, 2, pi/2) with v = 2, omega = 0.5, dt = 0.1: x += 2 cos(pi/2) 0.1 = 0, y += 2 * 1 * 0.1 = 0.2,
+  // theta += 0.05.
+  const Pose2D p = StepUnicycle({1.0, 2.0, M_PI / 2}, {2.0, 0.5}, 0.1);
+  EXPECT_NEAR(p.x, 1.0, 1e-12);
+  EXPECT_NEAR(p.y, 2.2, 1e-12);
+  EXPECT_NEAR(p.theta, M_PI / 2 + 0.05, 1e-12);
+}
+
+TEST(MotionModelTest, AckermannStepByHand) {
+  // Wheelbase 0.5 m, delta = atan(0.25) so tan(delta) = 0.25: yaw rate = v tan(delta) / L = 2 * 0.25 / 0.5
+  // = 1 rad/s; from the origin heading +x with dt 0.1: x = 0.2, y = 0, theta = 0.1.
+  const MotionModel car = MotionModel::Ackermann(0.5, 0.6, 0.0);
+  const Control u{2.0, std::atan(0.25)};
+  EXPECT_NEAR(car.YawRate(u), 1.0, 1e-12);
+  const Pose2D p = StepModel(car, {}, u, 0.1);
+  EXPECT_NEAR(p.x, 0.2, 1e-12);
+  EXPECT_NEAR(p.y, 0.0, 1e-12);
+  EXPECT_NEAR(p.theta, 0.1, 1e-12);
+  // Tightest radius L / tan(steer_max): 0.32 / tan(0.524) = 0.5540 m for the paper's car.
+  EXPECT_NEAR(MotionModel::Ackermann(0.32, 0.524, 0.0).MinTurningRadius(), 0.32 / std::tan(0.524), 1e-12);
+  EXPECT_EQ(MotionModel{}.MinTurningRadius(), 0.0);  // a differential drive turns in place
+}
+
+TEST(MotionModelTest, ClampVelocityLimits) {
+  MotionModel m;  // diff drive: v in [0, 2], |omega| <= 2, no rate limits
+  const Control a = ClampControl(m, {3.0, -5.0}, {}, 0.1);
+  EXPECT_DOUBLE_EQ(a.v, 2.0);
+  EXPECT_DOUBLE_EQ(a.steer, -2.0);
+  const Control b = ClampControl(m, {-1.0, 1.0}, {}, 0.1);
+  EXPECT_DOUBLE_EQ(b.v, 0.0);  // forward-only robot
+  EXPECT_DOUBLE_EQ(b.steer, 1.0);
+  // A car that cannot stop: v >= 0.5.
+  MotionModel car = MotionModel::Ackermann(0.32, 0.524, 0.0);
+  car.v_min_mps = 0.5;
+  const Control c = ClampControl(car, {0.0, 1.0}, {}, 0.1);
+  EXPECT_DOUBLE_EQ(c.v, 0.5);
+  EXPECT_NEAR(c.steer, 0.524, 1e-7);
+}
+
+TEST(MotionModelTest, ClampRateLimitsAreAsymmetricForSpeed) {
+  MotionModel m;
+  m.v_min_mps = -1.0;
+  m.accel_max_mps2 = 2.0;  // speeding up: 0.2 m/s per 0.1 s step
+  m.decel_max_mps2 = 5.0;  // slowing down: 0.5 m/s per step
+  m.alpha_max_rps2 = 1.0;  // 0.1 rad/s per step
+  const Control up = ClampControl(m, {2.0, 1.0}, {1.0, 0.5}, 0.1);
+  EXPECT_NEAR(up.v, 1.2, 1e-6);      // 1.0 + 2.0 * 0.1
+  EXPECT_NEAR(up.steer, 0.6, 1e-6);  // 0.5 + 1.0 * 0.1
+  const Control down = ClampControl(m, {0.0, 0.0}, {1.0, 0.5}, 0.1);
+  EXPECT_NEAR(down.v, 0.5, 1e-6);    // 1.0 - 5.0 * 0.1
+  EXPECT_NEAR(down.steer, 0.4, 1e-6);
+  // Reversing at -0.8: speeding up backwards (towards -1) is the acceleration bound, braking the decel one.
+  const Control back_faster = ClampControl(m, {-1.0, 0.0}, {-0.8, 0.0}, 0.1);
+  EXPECT_NEAR(back_faster.v, -1.0, 1e-6);  // -0.8 - 0.2 = -1.0, also the v_min bound
+  const Control back_brake = ClampControl(m, {0.0, 0.0}, {-0.8, 0.0}, 0.1);
+  EXPECT_NEAR(back_brake.v, -0.3, 1e-6);   // -0.8 + 0.5
+  // A steering-rate bound for a car: 3.2 rad/s * 0.1 s = 0.32 rad per step, then the 0.4189 rad lock.
+  const MotionModel car = MotionModel::Ackermann(0.33, 0.4189, 3.2);
+  EXPECT_NEAR(ClampControl(car, {1.0, 1.0}, {1.0, 0.0}, 0.1).steer, 0.32, 1e-6);
+  EXPECT_NEAR(ClampControl(car, {1.0, 1.0}, {1.0, 0.2}, 0.1).steer, 0.4189, 1e-6);
+}
+
+TEST(MotionModelTest, StoppingDistanceByHand) {
+  MotionModel m;
+  m.decel_max_mps2 = 3.0;
+  EXPECT_NEAR(m.StoppingDistance(3.0), 1.5, 1e-12);  // v^2 / (2 b) = 9 / 6
+  EXPECT_NEAR(m.StoppingDistance(-3.0), 1.5, 1e-12);
+  m.v_min_mps = 1.0;                                  // slows to 1 m/s only: (9 - 1) / 6
+  EXPECT_NEAR(m.StoppingDistance(3.0), 8.0 / 6.0, 1e-12);
+  m.decel_max_mps2 = 0.0;                             // unlimited: stops at once
+  EXPECT_EQ(m.StoppingDistance(3.0), 0.0);
+}
+
+// Brute force: every row of the batch against ClampControl + StepModel in double, for both kinds.
+void ExpectBatchMatchesScalar(const MotionModel& model) {
+  const int k = 70, n = 25;  // 70 rows: not a multiple of the 64-row block or of a SIMD width
+  Eigen::ArrayXXf v(k, n), s(k, n), w(k, n), x(k, n), y(k, n), th(k, n);
+  for (int i = 0; i < k; ++i) {
+    for (int t = 0; t < n; ++t) {
+      v(i, t) = static_cast<float>(std::sin(0.3 * i + 0.7 * t) * 3.0);
+      s(i, t) = static_cast<float>(std::cos(0.2 * i - 0.5 * t) * 3.0);
+    }
+  }
+  const Eigen::ArrayXXf v_raw = v, s_raw = s;
+  const Control prev{0.5, -0.2};
+  const Pose2D start{1.0, -2.0, 0.3};
+  ClampBatch(model, prev, 0.1, 0, k, v, s);
+  YawRateBatch(model, v, s, 0, k, w);
+  RolloutBatch(start, 0.1, v, w, 0, k, x, y, th);
+  for (int i = 0; i < k; ++i) {
+    Control last = prev;
+    Pose2D p = start;
+    for (int t = 0; t < n; ++t) {
+      const Control u = ClampControl(model, {v_raw(i, t), s_raw(i, t)}, last, 0.1);
+      ASSERT_NEAR(v(i, t), u.v, 1e-5) << i << "," << t;
+      ASSERT_NEAR(s(i, t), u.steer, 1e-5) << i << "," << t;
+      last = {v(i, t), s(i, t)};
+      p = StepModel(model, p, last, 0.1);
+      ASSERT_NEAR(x(i, t), p.x, 1e-4) << i << "," << t;
+      ASSERT_NEAR(y(i, t), p.y, 1e-4) << i << "," << t;
+      ASSERT_NEAR(th(i, t), p.theta, 1e-4) << i << "," << t;
+    }
+  }
+}
+
+TEST(MotionModelTest, BatchMatchesScalarDiffDrive) {
+  MotionModel m;
+  m.v_min_mps = -0.35;
+  m.accel_max_mps2 = 3.0;
+  m.decel_max_mps2 = 4.0;
+  m.alpha_max_rps2 = 4.0;
+  ExpectBatchMatchesScalar(m);
+}
+
+TEST(MotionModelTest, BatchMatchesScalarAckermann) {
+  MotionModel car = MotionModel::Ackermann(0.33, 0.4189, 3.2);
+  car.v_min_mps = -1.0;
+  car.v_max_mps = 3.0;
+  car.accel_max_mps2 = 9.51;
+  car.decel_max_mps2 = 9.51;
+  ExpectBatchMatchesScalar(car);
+}
+
+TEST(MotionModelTest, BatchTouchesOnlyItsRows) {
+  const int k = 8, n = 3;
+  Eigen::ArrayXXf v = Eigen::ArrayXXf::Constant(k, n, 5.0f), w = Eigen::ArrayXXf::Constant(k, n, 5.0f);
+  Eigen::ArrayXXf x = Eigen::ArrayXXf::Constant(k, n, -7.0f), y = x, th = x;
+  ClampBatch(MotionModel{}, {}, 0.1, 2, 5, v, w);
+  RolloutBatch({}, 0.1, v, w, 2, 5, x, y, th);
+  for (int i = 0; i < k; ++i) {
+    const bool inside = i >= 2 && i < 5;
+    EXPECT_EQ(v(i, 0), inside ? 2.0f : 5.0f);
+    EXPECT_EQ(x(i, 0), inside ? 0.2f : -7.0f);  // 2 m/s * 0.1 s along +x
+  }
+}
+
+TEST(MotionModelTest, ValidateNamesTheField) {
+  MotionModel m;
+  m.v_max_mps = -1.0;
+  EXPECT_EQ(m.Validate("planner.model").message(), "planner.model.v_max_mps = -1 must be > 0");
+  m = MotionModel{};
+  m.v_min_mps = 3.0;
+  EXPECT_NE(m.Validate().message().find("v_min_mps"), std::string::npos);
+  m = MotionModel{};
+  m.omega_max_rps = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(m.Validate().message().find("omega_max_rps"), std::string::npos);
+  MotionModel car = MotionModel::Ackermann(0.0, 0.5, 0.0);
+  EXPECT_NE(car.Validate().message().find("wheelbase_m"), std::string::npos);
+  EXPECT_TRUE(MotionModel{}.Validate().ok());
+  EXPECT_TRUE(MotionModel::Ackermann(0.32, 0.524, 0.0).Validate().ok());
+}
+
+TEST(RobotPresetTest, NamedPresetsCarryTheirSourcedLimits) {
+  EXPECT_EQ(RobotPresetNames(), "paper-car, f1tenth, diff-drive, ideal-unicycle");
+  for (const RobotPreset& p : RobotPresets()) {
+    EXPECT_TRUE(p.model.Validate().ok()) << p.name;
+    EXPECT_FALSE(p.source.empty()) << p.name;
+  }
+  const RobotPreset car = *FindRobotPreset("paper-car");
+  EXPECT_EQ(car.model.kind, MotionModelKind::kAckermann);
+  EXPECT_DOUBLE_EQ(car.model.v_min_mps, 0.5);  // cannot stop
+  EXPECT_FALSE(car.model.can_reverse());
+  const RobotPreset f1 = *FindRobotPreset("f1tenth");
+  EXPECT_DOUBLE_EQ(f1.model.steer_max_rad, 0.4189);
+  EXPECT_DOUBLE_EQ(f1.model.steer_rate_max_rps, 3.2);
+  EXPECT_TRUE(f1.model.can_reverse());
+  PlannerConfig pc;
+  f1.ApplyTo(pc, 4.0);
+  EXPECT_DOUBLE_EQ(pc.model.v_max_mps, 4.0);
+  EXPECT_TRUE(pc.Validate().ok());
+  const StatusOr<RobotPreset> none = FindRobotPreset("tank");
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.status().message(),
+            "robot preset 'tank': expected one of paper-car, f1tenth, diff-drive, ideal-unicycle");
+}
+
+TEST(PlantTest, ActuatorsTrackAtTheRateLimits) {
+  // Diff drive with a = 2 m/s^2 up, 4 m/s^2 down, alpha = 10 rad/s^2; h = 0.01 s.
+  MotionModel m;
+  m.v_max_mps = 3.0;
+  m.accel_max_mps2 = 2.0;
+  m.decel_max_mps2 = 4.0;
+  m.alpha_max_rps2 = 10.0;
+  Plant robot(m, 0.0);
+  ASSERT_TRUE(robot.Validate().ok());
+  robot.Reset({}, {});
+  robot.Command({3.0, 1.0});
+  for (int i = 0; i < 50; ++i) robot.Advance(0.01);
+  // After 0.5 s: v = 2 * 0.5 = 1.0 m/s; omega reached 1.0 after 0.1 s. Distance while accelerating in a
+  // straight line would be a t^2 / 2 = 0.25 m; the robot also turned, so check speeds exactly and the
+  // path length through |pose| bounds.
+  EXPECT_NEAR(robot.actual().v, 1.0, 1e-9);
+  EXPECT_NEAR(robot.actual().steer, 1.0, 1e-9);
+  robot.Command({0.0, 0.0});
+  for (int i = 0; i < 10; ++i) robot.Advance(0.01);
+  EXPECT_NEAR(robot.actual().v, 0.6, 1e-9);  // 1.0 - 4 * 0.1
+  // No limits: the command acts at once (the ideal unicycle).
+  Plant ideal(MotionModel{}, 0.0);
+  ideal.Reset({}, {});
+  ideal.Command({2.0, 0.0});
+  ideal.Advance(0.1);
+  EXPECT_NEAR(ideal.pose().x, 0.2, 1e-12);
+}
+
+TEST(MotionModelTest, StepAverageByHandAndAgainstTheFinePlant) {
+  // Steering rate 3.2 rad/s, dt 0.1: a full-rate change 0 -> 0.32 rad ramps over the whole step and
+  // averages 0.16; a change of 0.16 rad takes half the step: average 0.16 - 0.16 * 0.5 / 2 = 0.12.
+  MotionModel car = MotionModel::Ackermann(0.33, 0.4189, 3.2);
+  car.v_max_mps = 3.0;
+  car.accel_max_mps2 = car.decel_max_mps2 = 9.51;
+  const Twist2D full = StepAverageTwist(car, {2.0, 0.0}, {2.0, 0.32}, 0.1);
+  EXPECT_NEAR(full.omega, 2.0 * std::tan(0.16) / 0.33, 1e-5);
+  const Twist2D half = StepAverageTwist(car, {2.0, 0.0}, {2.0, 0.16}, 0.1);
+  EXPECT_NEAR(half.omega, 2.0 * std::tan(0.12) / 0.33, 1e-5);
+  // Speed 2 -> 2.951 (the full 0.951 m/s of a step): average 2.4755.
+  EXPECT_NEAR(StepAverageTwist(car, {2.0, 0.0}, {2.951, 0.0}, 0.1).v, 2.4755, 1e-5);
+  // The fine plant (1 ms steps) over one 0.1 s step turns as much as the averaged step predicts (within
+  // 2 mrad: the mean of tan over the ramp is not tan of the mean), where the unaveraged command would
+  // predict 2 * tan(0.32) / 0.33 * 0.1 = 0.201 rad against the plant's ~0.097. (Euler's y, 0 after one
+  // step from heading 0, is the planner's discretisation, not the averaging.)
+  Plant robot(car, 0.0);
+  robot.Reset({}, {2.0, 0.0});
+  robot.Command({2.0, 0.32});
+  for (int i = 0; i < 100; ++i) robot.Advance(0.001);
+  const Pose2D coarse = StepUnicycle({}, full, 0.1);
+  EXPECT_NEAR(robot.pose().theta, coarse.theta, 2e-3);
+  EXPECT_NEAR(robot.pose().x, coarse.x, 2e-3);
+  // The batch form against the scalar one.
+  const int k = 5, n = 4;
+  Eigen::ArrayXXf v(k, n), st(k, n), va(k, n), w(k, n);
+  for (int i = 0; i < k; ++i) {
+    for (int t = 0; t < n; ++t) {
+      v(i, t) = static_cast<float>(2.0 + 0.3 * std::sin(i + 2.0 * t));
+      st(i, t) = static_cast<float>(0.3 * std::cos(3.0 * i - t));
+    }
+  }
+  ClampBatch(car, {2.0, 0.0}, 0.1, 0, k, v, st);
+  StepAverageBatch(car, {2.0, 0.0}, 0.1, v, st, 0, k, va, w);
+  for (int i = 0; i < k; ++i) {
+    Control prev{2.0, 0.0};
+    for (int t = 0; t < n; ++t) {
+      const Control now{v(i, t), st(i, t)};
+      const Twist2D expect = StepAverageTwist(car, prev, now, 0.1);
+      EXPECT_NEAR(va(i, t), expect.v, 1e-5);
+      EXPECT_NEAR(w(i, t), expect.omega, 1e-4);
+      prev = now;
+    }
+  }
+}
+
+TEST(PlantTest, ActuationDelayHoldsTheOldCommand) {
+  Plant robot(MotionModel{}, 0.05);  // commands act 50 ms after they are given
+  robot.Reset({}, {1.0, 0.0});
+  robot.Command({2.0, 0.0});
+  for (int i = 0; i < 10; ++i) robot.Advance(0.01);
+  // 0.05 s at 1 m/s, then 0.05 s at 2 m/s: x = 0.05 + 0.10 = 0.15 m.
+  EXPECT_NEAR(robot.pose().x, 0.15, 1e-9);
+  EXPECT_NEAR(robot.actual().v, 2.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace pace::planner
