@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
-
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -58,6 +58,8 @@ TEST(NavEvalSmokeTest, RunsResumesAndReports) {
     }
     EXPECT_NEAR(r.time_limit_s, 3.0 * r.path_length_m / r.speed + 10.0, 0.01);  // CSV keeps 2 decimals
     EXPECT_EQ(r.forecasts, 0);
+    EXPECT_TRUE(std::isfinite(r.driven_m));  // odometry distance, the mean speed's numerator
+    EXPECT_GT(r.driven_m, 0.0);
     reversed += r.reversed;
   }
   EXPECT_EQ(reversed, 2);  // episode 1 of each cell runs goal -> start
@@ -65,6 +67,9 @@ TEST(NavEvalSmokeTest, RunsResumesAndReports) {
   EXPECT_NE(md.find("| (a) | GT | - | - |"), std::string::npos) << md;
   EXPECT_NE(md.find(" / 0.84 (n 2)"), std::string::npos) << md;  // paper's (a) LD4 3 m/s beside ours
   EXPECT_TRUE(fs::exists(dir / "success.png"));
+  EXPECT_NE(md.find("## Pace per case and speed"), std::string::npos) << md;
+  EXPECT_NE(md.find("## Paired success against (a)"), std::string::npos) << md;
+  EXPECT_TRUE(fs::exists(dir / "pace.png"));
 
   // Resume: the same command finds all 4 episodes done and adds none.
   ASSERT_TRUE(RunEvaluation(config, nullptr).ok());
@@ -111,6 +116,31 @@ TEST(NavEvalSmokeTest, RunsResumesAndReports) {
   ASSERT_TRUE(after.ok());
   EXPECT_EQ(after->size(), 4u);
   EXPECT_NE(Slurp(dir / "results.md").find(" / 0.84 (n 2)"), std::string::npos);
+
+  // A file in the format before driven_m (17 columns) resumes: nothing reruns, the file is rewritten in the
+  // current format with driven_m unknown ("nan").
+  {
+    std::vector<std::string> current;
+    {
+      std::ifstream in(dir / "episodes.csv");
+      for (std::string l; std::getline(in, l);) current.push_back(l);
+    }
+    ASSERT_EQ(current.size(), 5u);
+    std::ofstream out(dir / "episodes.csv", std::ios::trunc);
+    out << LegacyEpisodeCsvHeader() << "\n";
+    for (size_t i = 1; i < current.size(); ++i) out << current[i].substr(0, current[i].rfind(',')) << "\n";
+  }
+  ASSERT_TRUE(RunEvaluation(config, nullptr).ok());
+  StatusOr<std::vector<EpisodeRow>> legacy = ReadEpisodeCsv((dir / "episodes.csv").string());
+  ASSERT_TRUE(legacy.ok()) << legacy.status().ToString();
+  ASSERT_EQ(legacy->size(), 4u);
+  for (const EpisodeRow& r : *legacy) EXPECT_TRUE(std::isnan(r.driven_m));
+  {
+    std::ifstream in(dir / "episodes.csv");
+    std::string header;
+    std::getline(in, header);
+    EXPECT_EQ(header, EpisodeCsvHeader());
+  }
 
   // Other settings in the same directory are refused, naming the file.
   EvalConfig other = config;

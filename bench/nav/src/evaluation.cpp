@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <set>
@@ -50,43 +51,58 @@ Status EvalConfig::Validate() const {
 }
 
 // ---------------------------------------------------------------------------------------------- CSV
-std::string EpisodeCsvHeader() {
+std::string LegacyEpisodeCsvHeader() {
   return "case,speed,link_diameter,episode,success,collided,timed_out,time_s,time_limit_s,path_length_m,"
          "progress_m,final_distance_m,forecasts,world,reversed,seed,wall_s";
 }
 
+std::string EpisodeCsvHeader() { return LegacyEpisodeCsvHeader() + ",driven_m"; }
+
 std::string EpisodeCsvLine(const EpisodeRow& r) {
+  char driven[32] = "nan";
+  if (std::isfinite(r.driven_m)) std::snprintf(driven, sizeof(driven), "%.3f", r.driven_m);
   char buf[512];
-  std::snprintf(buf, sizeof(buf), "%c,%g,%d,%d,%d,%d,%d,%.2f,%.2f,%.3f,%.3f,%.3f,%d,%s,%d,%llu,%.3f", r.nav_case,
+  std::snprintf(buf, sizeof(buf), "%c,%g,%d,%d,%d,%d,%d,%.2f,%.2f,%.3f,%.3f,%.3f,%d,%s,%d,%llu,%.3f,%s", r.nav_case,
                 r.speed, r.link_diameter, r.episode, r.success ? 1 : 0, r.collided ? 1 : 0, r.timed_out ? 1 : 0,
                 r.time_s, r.time_limit_s, r.path_length_m, r.progress_m, r.final_distance_m, r.forecasts,
-                r.world.c_str(), r.reversed ? 1 : 0, static_cast<unsigned long long>(r.seed), r.wall_s);
+                r.world.c_str(), r.reversed ? 1 : 0, static_cast<unsigned long long>(r.seed), r.wall_s, driven);
   return buf;
 }
 
 StatusOr<std::vector<EpisodeRow>> ReadEpisodeCsv(const std::string& path) {
+  constexpr size_t kLegacyFields = 17, kFields = 18;
   std::vector<EpisodeRow> rows;
   std::ifstream in(path);
   if (!in) return rows;  // no file yet: nothing done
   std::string line;
   int line_no = 0;
+  size_t fields = kFields;
   while (std::getline(in, line)) {
     ++line_no;
+    // Every row is written with its newline: a line that ends the file without one was cut short.
+    const bool unterminated = in.eof();
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line_no == 1) {
-      if (line != EpisodeCsvHeader()) {
+      if (line == EpisodeCsvHeader()) {
+        fields = kFields;
+      } else if (line == LegacyEpisodeCsvHeader()) {
+        fields = kLegacyFields;  // before driven_m: it stays NaN
+      } else {
         return InvalidArgumentError(path + ":1: unexpected header (written by another version?)");
       }
       continue;
     }
+    if (unterminated) break;
     if (line.empty()) continue;
     std::vector<std::string> f;
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) f.push_back(cell);
     // A line cut short by an interrupted write is dropped (it is rerun), anything else malformed is an error.
-    if (f.size() != 17) {
+    if (f.size() != fields) {
       if (in.peek() == EOF) break;
-      return InvalidArgumentError(path + ":" + std::to_string(line_no) + ": expected 17 fields");
+      return InvalidArgumentError(path + ":" + std::to_string(line_no) + ": expected " + std::to_string(fields) +
+                                  " fields");
     }
     try {
       EpisodeRow r;
@@ -107,6 +123,10 @@ StatusOr<std::vector<EpisodeRow>> ReadEpisodeCsv(const std::string& path) {
       r.reversed = f[14] == "1";
       r.seed = std::stoull(f[15]);
       r.wall_s = std::stod(f[16]);
+      if (fields == kFields) {
+        const std::string& d = f[17];
+        r.driven_m = d == "nan" || d == "-nan" ? std::numeric_limits<double>::quiet_NaN() : std::stod(d);
+      }
       rows.push_back(r);
     } catch (const std::exception&) {
       return InvalidArgumentError(path + ":" + std::to_string(line_no) + ": unreadable number");
@@ -243,7 +263,13 @@ StatusOr<std::map<int, std::vector<EvalWorld>>> GenerateWorlds(const EvalConfig&
 StatusOr<std::map<int, std::vector<EvalWorld>>> LoadExternalWorld(const EvalConfig& config) {
   const std::string& f = config.world_file;
   const std::string ext = fs::path(f).extension().string();
-  StatusOr<sim::World> world = (ext == ".yaml" || ext == ".yml") ? sim::ImportRosMap(f) : sim::LoadWorldJson(f);
+  // A ROS map keeps the free region that contains --start; its warnings go to stderr.
+  sim::RosMapOptions ros_options;
+  ros_options.start = config.start;
+  std::vector<std::string> warnings;
+  StatusOr<sim::World> world = (ext == ".yaml" || ext == ".yml") ? sim::ImportRosMap(f, ros_options, &warnings)
+                                                                 : sim::LoadWorldJson(f);
+  for (const std::string& m : warnings) std::fprintf(stderr, "warning: %s\n", m.c_str());
   if (!world.ok()) return world.status();
   StatusOr<sim::PlannedPath> plan = sim::PlanMedialAxisPath(*world, *config.start, *config.goal, {});
   if (!plan.ok()) return plan.status().WithPrefix(f + ": no path from --start to --goal");
@@ -274,7 +300,9 @@ nlohmann::json SettingsJson(const EvalConfig& c) {
                   {"time_limit_factor", e.time_limit_factor},     {"time_limit_margin_s", e.time_limit_margin_s},
                   {"control_period_s", e.control_period_s},       {"substeps", e.substeps},
                   {"level2_period_steps", e.level2_period_steps}, {"num_rollouts", e.num_rollouts},
-                  {"max_yaw_rate_rps", e.max_yaw_rate_rps},       {"lethal_margin_cells", e.costmap.lethal_margin_cells},
+                  {"robot", e.robot.name},                        {"lethal_margin_cells", e.lethal_margin_cells >= 0.0 ? e.lethal_margin_cells : e.robot.lethal_margin_cells},
+                  {"actuation_delay_s", e.actuation_delay_s},
+                  {"braking_weight", e.braking_weight},
                   {"goal_metric", e.goal_metric == planner::GoalMetric::kGeodesic ? "geodesic" : "euclidean"}};
   // Only when set, so that runs from before the option still resume.
   if (e.collision_horizon_steps != 0) j["episode"]["collision_horizon_steps"] = e.collision_horizon_steps;
@@ -429,6 +457,7 @@ Status RunEvaluation(const EvalConfig& config_in, ForecastSource* forecaster) {
       row.reversed = dir == 1;
       row.seed = seed;
       row.wall_s = wall;
+      row.driven_m = r->driven_m;
       if (!r->success && gallery_used++ < config.gallery_max) {
         char name[128];
         std::snprintf(name, sizeof(name), "%c_%gmps_ld%d_ep%03d.png", row.nav_case, row.speed, row.link_diameter,
