@@ -119,36 +119,66 @@ Control ClampControl(const MotionModel& model, const Control& u, const Control& 
   return out;
 }
 
-void ClampBatch(const MotionModel& model, const Control& previous, double dt, int k0, int k1, Eigen::ArrayXXf& v,
-                Eigen::ArrayXXf& steer) {
-  const Eigen::Index rows = v.rows();
+namespace {
+// One channel of rows [k0, k1), column by column, with a symmetric rate bound `step` per column (<= 0:
+// none). Written on raw pointers, rollouts inner, without branches in the inner loops so they vectorise.
+void ClampChannel(float lo_abs, float hi_abs, float step, float previous, int k0, int k1, Eigen::ArrayXXf& u) {
+  const Eigen::Index rows = u.rows();
   const int n = k1 - k0;
-  const float v_lo = static_cast<float>(model.v_min_mps), v_hi = static_cast<float>(model.v_max_mps);
-  const float up = static_cast<float>(model.accel_max_mps2 * dt), down = static_cast<float>(model.decel_max_mps2 * dt);
-  const float bound = static_cast<float>(model.steer_max());
-  const float rate = static_cast<float>(model.steer_rate_max() * dt);
-  // Written on raw pointers, rollouts inner, so the loops vectorise.
-  for (Eigen::Index t = 0; t < v.cols(); ++t) {
-    float* vc = v.data() + t * rows + k0;
-    float* sc = steer.data() + t * rows + k0;
-    if (t == 0) {
-      float lo, hi;
-      SpeedWindow(v_lo, v_hi, up, down, static_cast<float>(previous.v), &lo, &hi);
-      for (int i = 0; i < n; ++i) vc[i] = std::min(std::max(vc[i], lo), hi);
-      SymmetricWindow(bound, rate, static_cast<float>(previous.steer), &lo, &hi);
-      for (int i = 0; i < n; ++i) sc[i] = std::min(std::max(sc[i], lo), hi);
-      continue;
-    }
-    const float* vp = vc - rows;
-    const float* sp = sc - rows;
-    for (int i = 0; i < n; ++i) {
-      float lo, hi;
-      SpeedWindow(v_lo, v_hi, up, down, vp[i], &lo, &hi);
-      vc[i] = std::min(std::max(vc[i], lo), hi);
-      SymmetricWindow(bound, rate, sp[i], &lo, &hi);
-      sc[i] = std::min(std::max(sc[i], lo), hi);
+  for (Eigen::Index t = 0; t < u.cols(); ++t) {
+    float* col = u.data() + t * rows + k0;
+    if (step <= 0.0f) {
+      for (int i = 0; i < n; ++i) col[i] = std::min(std::max(col[i], lo_abs), hi_abs);
+    } else if (t == 0) {
+      const float lo = std::max(lo_abs, std::min(previous - step, hi_abs));
+      const float hi = std::min(hi_abs, std::max(previous + step, lo_abs));
+      for (int i = 0; i < n; ++i) col[i] = std::min(std::max(col[i], lo), hi);
+    } else {
+      const float* prev = col - rows;
+      for (int i = 0; i < n; ++i) {
+        const float lo = std::max(lo_abs, std::min(prev[i] - step, hi_abs));
+        const float hi = std::min(hi_abs, std::max(prev[i] + step, lo_abs));
+        col[i] = std::min(std::max(col[i], lo), hi);
+      }
     }
   }
+}
+
+// The speed channel with different bounds for speeding up and slowing down (SpeedWindow, per element).
+void ClampSpeedAsymmetric(float lo_abs, float hi_abs, float up, float down, float previous, int k0, int k1,
+                          Eigen::ArrayXXf& v) {
+  const Eigen::Index rows = v.rows();
+  const int n = k1 - k0;
+  for (Eigen::Index t = 0; t < v.cols(); ++t) {
+    float* col = v.data() + t * rows + k0;
+    if (t == 0) {
+      float lo, hi;
+      SpeedWindow(lo_abs, hi_abs, up, down, previous, &lo, &hi);
+      for (int i = 0; i < n; ++i) col[i] = std::min(std::max(col[i], lo), hi);
+      continue;
+    }
+    const float* prev = col - rows;
+    for (int i = 0; i < n; ++i) {
+      float lo, hi;
+      SpeedWindow(lo_abs, hi_abs, up, down, prev[i], &lo, &hi);
+      col[i] = std::min(std::max(col[i], lo), hi);
+    }
+  }
+}
+}  // namespace
+
+void ClampBatch(const MotionModel& model, const Control& previous, double dt, int k0, int k1, Eigen::ArrayXXf& v,
+                Eigen::ArrayXXf& steer) {
+  const float v_lo = static_cast<float>(model.v_min_mps), v_hi = static_cast<float>(model.v_max_mps);
+  const float up = static_cast<float>(model.accel_max_mps2 * dt), down = static_cast<float>(model.decel_max_mps2 * dt);
+  if (up == down) {  // one bound both ways (or none): the symmetric, vectorised clamp
+    ClampChannel(v_lo, v_hi, up, static_cast<float>(previous.v), k0, k1, v);
+  } else {
+    ClampSpeedAsymmetric(v_lo, v_hi, up, down, static_cast<float>(previous.v), k0, k1, v);
+  }
+  const float bound = static_cast<float>(model.steer_max());
+  ClampChannel(-bound, bound, static_cast<float>(model.steer_rate_max() * dt), static_cast<float>(previous.steer), k0,
+               k1, steer);
 }
 
 void YawRateBatch(const MotionModel& model, const Eigen::ArrayXXf& v, const Eigen::ArrayXXf& steer, int k0, int k1,
@@ -177,26 +207,46 @@ bool HasRateLimits(const MotionModel& model) {
 }
 
 namespace {
-// The step average of a channel ramping from `prev` to `now` at `step` per control step (<= 0: at once).
-inline float RampAverage(float prev, float now, float step) {
-  if (step <= 0.0f) return now;
+// The step average of a channel ramping from `prev` to `now`; inv_step = 1 / (rate bound per step), 0 when
+// unlimited (the change acts at once). Branch-free so the batch loops vectorise.
+inline float RampAverage(float prev, float now, float inv_step) {
   const float delta = now - prev;
-  const float r = std::min(std::abs(delta) / step, 1.0f);
+  const float r = std::min(std::abs(delta) * inv_step, 1.0f);
   return now - 0.5f * delta * r;
 }
-// The speed ramps at the acceleration bound when |v| grows, at the deceleration bound when it shrinks.
-inline float SpeedStep(float prev, float now, float up, float down) {
-  const bool growing = std::abs(now) > std::abs(prev) && ((now >= 0.0f) == (prev >= 0.0f));
-  return growing ? up : down;
+// The speed ramps at the acceleration bound when |v| grows (same sign), at the deceleration bound otherwise.
+inline float SpeedInvStep(float prev, float now, float inv_up, float inv_down) {
+  const bool growing = (std::abs(now) > std::abs(prev)) & ((now >= 0.0f) == (prev >= 0.0f));
+  return growing ? inv_up : inv_down;
+}
+inline float Inverse(double step) { return step > 0.0 ? static_cast<float>(1.0 / step) : 0.0f; }
+
+// One column of step averages for n rows; `vp`, `sp` the previous column (or the broadcast previous command).
+template <bool kCar>
+void StepAverageColumn(int n, float inv_up, float inv_down, float inv_rate, float inv_l, const float* __restrict vp,
+                       const float* __restrict sp, const float* __restrict vc, const float* __restrict sc,
+                       float* __restrict va, float* __restrict wc) {
+  for (int i = 0; i < n; ++i) {
+    const float vm = RampAverage(vp[i], vc[i], SpeedInvStep(vp[i], vc[i], inv_up, inv_down));
+    const float sm = RampAverage(sp[i], sc[i], inv_rate);
+    va[i] = vm;
+    if constexpr (kCar) {
+      float s, c;
+      internal::FastSinCos(sm, &s, &c);
+      wc[i] = vm * s / c * inv_l;
+    } else {
+      wc[i] = sm;
+    }
+  }
 }
 }  // namespace
 
 Twist2D StepAverageTwist(const MotionModel& model, const Control& previous, const Control& u, double dt) {
-  const float up = static_cast<float>(model.accel_max_mps2 * dt), down = static_cast<float>(model.decel_max_mps2 * dt);
+  const float inv_up = Inverse(model.accel_max_mps2 * dt), inv_down = Inverse(model.decel_max_mps2 * dt);
   const float pv = static_cast<float>(previous.v), v = static_cast<float>(u.v);
-  const float va = RampAverage(pv, v, SpeedStep(pv, v, up, down));
+  const float va = RampAverage(pv, v, SpeedInvStep(pv, v, inv_up, inv_down));
   const float sa = RampAverage(static_cast<float>(previous.steer), static_cast<float>(u.steer),
-                               static_cast<float>(model.steer_rate_max() * dt));
+                               Inverse(model.steer_rate_max() * dt));
   return ToTwist(model, {va, sa});
 }
 
@@ -204,28 +254,30 @@ void StepAverageBatch(const MotionModel& model, const Control& previous, double 
                       const Eigen::ArrayXXf& steer, int k0, int k1, Eigen::ArrayXXf& v_avg, Eigen::ArrayXXf& omega) {
   const Eigen::Index rows = v.rows();
   const int n = k1 - k0;
-  const float up = static_cast<float>(model.accel_max_mps2 * dt), down = static_cast<float>(model.decel_max_mps2 * dt);
-  const float rate = static_cast<float>(model.steer_rate_max() * dt);
+  if (n <= 0 || v.cols() == 0) return;
+  const float inv_up = Inverse(model.accel_max_mps2 * dt), inv_down = Inverse(model.decel_max_mps2 * dt);
+  const float inv_rate = Inverse(model.steer_rate_max() * dt);
   const bool car = model.kind == MotionModelKind::kAckermann;
   const float inv_l = static_cast<float>(1.0 / model.wheelbase_m);
-  const float pv0 = static_cast<float>(previous.v), ps0 = static_cast<float>(previous.steer);
+  // Column 0 follows the robot's current command: broadcast it once.
+  constexpr int kChunk = 64;
+  alignas(64) float pv0[kChunk], ps0[kChunk];
+  std::fill(pv0, pv0 + kChunk, static_cast<float>(previous.v));
+  std::fill(ps0, ps0 + kChunk, static_cast<float>(previous.steer));
   for (Eigen::Index t = 0; t < v.cols(); ++t) {
-    const float* vc = v.data() + t * rows + k0;
-    const float* sc = steer.data() + t * rows + k0;
-    float* va = v_avg.data() + t * rows + k0;
-    float* wc = omega.data() + t * rows + k0;
-    for (int i = 0; i < n; ++i) {
-      const float pv = t == 0 ? pv0 : vc[i - rows];
-      const float ps = t == 0 ? ps0 : sc[i - rows];
-      const float vm = RampAverage(pv, vc[i], SpeedStep(pv, vc[i], up, down));
-      const float sm = RampAverage(ps, sc[i], rate);
-      va[i] = vm;
+    const Eigen::Index off = t * rows + k0;
+    for (int i0 = 0; i0 < n; i0 += (t == 0 ? kChunk : n)) {
+      const int m = t == 0 ? std::min(kChunk, n - i0) : n;
+      const float* vp = t == 0 ? pv0 : v.data() + off - rows + i0;
+      const float* sp = t == 0 ? ps0 : steer.data() + off - rows + i0;
+      const float* vc = v.data() + off + i0;
+      const float* sc = steer.data() + off + i0;
+      float* va = v_avg.data() + off + i0;
+      float* wc = omega.data() + off + i0;
       if (car) {
-        float s, c;
-        internal::FastSinCos(sm, &s, &c);
-        wc[i] = vm * s / c * inv_l;
+        StepAverageColumn<true>(m, inv_up, inv_down, inv_rate, inv_l, vp, sp, vc, sc, va, wc);
       } else {
-        wc[i] = sm;
+        StepAverageColumn<false>(m, inv_up, inv_down, inv_rate, inv_l, vp, sp, vc, sc, va, wc);
       }
     }
   }
