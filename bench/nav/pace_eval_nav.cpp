@@ -66,6 +66,10 @@ int main(int argc, char** argv) {
   app.add_option("--collision-horizon", config.episode.collision_horizon_steps,
                  "planner steps within which a collision pays the full collision cost (0: all; planner/README.md)")
       ->capture_default_str();
+  app.add_option("--trace", config.episode.trace_csv,
+                 "append one row per control period of every episode to this CSV (diagnosis; small runs)");
+  app.add_option("--horizon", config.episode.horizon_steps, "planner horizon in 0.1 s steps (0: the robot preset's)")
+      ->capture_default_str();
   std::string robot = "f1tenth";
   app.add_option("--robot", robot, "robot preset: " + pace::planner::RobotPresetNames() + " (planner/presets.h)")
       ->capture_default_str();

@@ -2,6 +2,8 @@
 
 #include "pace/planner/log_mppi.h"
 
+#include <algorithm>
+
 namespace pace::planner {
 
 namespace {
@@ -79,11 +81,15 @@ StatusOr<RobotPreset> FindRobotPreset(const std::string& name) {
 MotionModel RobotPreset::ModelAt(double v_max_mps) const {
   MotionModel m = model;
   if (v_max_mps > 0.0) m.v_max_mps = v_max_mps;
+  // The top speed bounds reversing too: f1tenth's hardware allows -5 m/s, and a planner allowed that
+  // backed through a 3 m/s evaluation at 5 m/s.
+  m.v_min_mps = std::max(m.v_min_mps, -m.v_max_mps);
   return m;
 }
 
 void RobotPreset::ApplyTo(PlannerConfig& config, double v_max_mps) const {
   config.model = ModelAt(v_max_mps);
+  if (horizon_steps > 0) config.horizon_steps = horizon_steps;
   config.noise.std_v = noise.std_v;
   config.noise.std_omega = noise.std_omega;
   config.noise.lognormal_sigma = noise.lognormal_sigma;

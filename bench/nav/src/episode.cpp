@@ -2,6 +2,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <sstream>
 
 #include "pace/core/config.h"
 #include "pace/planner/log_mppi.h"
@@ -81,6 +85,7 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
   pc.seed = spec.seed;
   pc.num_threads = 1;  // episodes run in parallel instead
   config.robot.ApplyTo(pc, config.max_speed_mps);
+  if (config.horizon_steps > 0) pc.horizon_steps = config.horizon_steps;
   pc.cost.collision_horizon_steps = config.collision_horizon_steps;
   pc.cost.braking_weight = config.braking_weight;
   StatusOr<std::unique_ptr<planner::LogMppiPlanner>> made = planner::LogMppiPlanner::Create(pc);
@@ -173,6 +178,24 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
     PACE_RETURN_IF_ERROR(mppi.Plan(state, *costmap, goals, &plan).WithPrefix("episode plan"));
     robot.Command(plan.control);
     ++res.steps;
+    if (!config.trace_csv.empty()) {
+      std::ostringstream row;
+      const Eigen::Vector2d g2w = goals.g2 ? pose.ToWorld(*goals.g2) : Eigen::Vector2d(NAN, NAN);
+      row << CaseLetter(nav_case) << "," << spec.trace_key << "," << t << "," << pose.x << "," << pose.y << ","
+          << pose.theta << "," << robot.actual().v << "," << robot.actual().steer << "," << plan.control.v << ","
+          << plan.control.steer << "," << oracle->g1_world.x() << "," << oracle->g1_world.y() << "," << g2w.x()
+          << "," << g2w.y() << "," << plan.g2_used << "," << plan.collision_free_rollouts << ","
+          << plan.fallback_rollout << "," << plan.stall_recovery << "\n";
+      static std::mutex trace_mutex;
+      std::lock_guard<std::mutex> lock(trace_mutex);
+      const bool fresh = !std::filesystem::exists(config.trace_csv);
+      std::ofstream out(config.trace_csv, std::ios::app);
+      if (fresh) {
+        out << "case,speed,link_diameter,episode,t_s,x,y,theta,v,steer,cmd_v,cmd_steer,g1_x,g1_y,g2_x,g2_y,g2_used,free_rollouts,"
+               "fallback,stall\n";
+      }
+      out << row.str();
+    }
 
     bool ended = false;
     for (int i = 0; i < config.substeps; ++i) {

@@ -303,6 +303,7 @@ nlohmann::json SettingsJson(const EvalConfig& c) {
                   {"robot", e.robot.name},                        {"lethal_margin_cells", e.lethal_margin_cells >= 0.0 ? e.lethal_margin_cells : e.robot.lethal_margin_cells},
                   {"actuation_delay_s", e.actuation_delay_s},
                   {"braking_weight", e.braking_weight},
+                  {"horizon_steps", e.horizon_steps},
                   {"goal_metric", e.goal_metric == planner::GoalMetric::kGeodesic ? "geodesic" : "euclidean"}};
   // Only when set, so that runs from before the option still resume.
   if (e.collision_horizon_steps != 0) j["episode"]["collision_horizon_steps"] = e.collision_horizon_steps;
@@ -428,7 +429,8 @@ Status RunEvaluation(const EvalConfig& config_in, ForecastSource* forecaster) {
       EpisodeConfig ec = config.episode;
       ec.max_speed_mps = job.speed;
       const uint64_t seed = sim::StreamSeed(config.seed, static_cast<uint64_t>(job.ld), static_cast<uint64_t>(job.episode));
-      EpisodeSpec spec{&w.world, &w.path[dir], &w.turns[dir], job.nav_case, seed};
+      EpisodeSpec spec{&w.world, &w.path[dir], &w.turns[dir], job.nav_case, seed,
+                       std::to_string(job.speed) + "," + std::to_string(job.ld) + "," + std::to_string(job.episode)};
       const auto t0 = Clock::now();
       StatusOr<EpisodeResult> r = RunEpisode(spec, ec, forecaster);
       const double wall = std::chrono::duration<double>(Clock::now() - t0).count();

@@ -41,9 +41,11 @@ struct RobotPreset {
   // at speed and need one cell, the differential drives half of one (planner/README.md, "Robot presets").
   double lethal_margin_cells = kLidarLethalMarginCells;
   double actuation_delay_s = 0.0; // the simulated robot's command delay (plant.h)
+  int horizon_steps = 0;          // planner horizon at dt 0.1 (0: the planner's default, 100 = 10 s)
   std::string source;             // where the limits come from
 
-  // The preset's model and noise into `config`, with top speed v_max_mps (> 0; keeps the preset's when 0).
+  // The preset's model, noise and horizon into `config`, with top speed v_max_mps (> 0; keeps the
+  // preset's when 0). The top speed also bounds reversing: v_min >= -v_max.
   void ApplyTo(PlannerConfig& config, double v_max_mps = 0.0) const;
   // The model with top speed v_max_mps (the preset's own when 0).
   MotionModel ModelAt(double v_max_mps) const;

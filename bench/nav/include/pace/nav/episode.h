@@ -90,10 +90,15 @@ struct EpisodeConfig {
   int substeps = 10;                   // plant integration steps and collision checks per period
   int level2_period_steps = 1;         // Level-2 (GT or forecast) refreshed every this many periods
   int num_rollouts = 1024;             // planner rollouts (planner default)
+  int horizon_steps = 0;               // planner horizon; 0: the robot preset's (else the planner's 100)
   planner::GoalMetric goal_metric = planner::GoalMetric::kGeodesic;  // planner goal distance (planner default)
   int collision_horizon_steps = 0;     // planner cost.collision_horizon_steps (0: whole horizon, the default)
   double braking_weight = planner::CostWeights{}.braking_weight;  // planner cost.braking_weight (safe speed)
   bool record_trajectory = true;       // keep the poses (for the gallery)
+  // When set, every control period of every episode appends one row to this CSV (pace-eval-nav --trace):
+  // case, link diameter, episode, time, pose, actual speed and steering, command, G1 / G2 in the world
+  // frame, whether G2 was used, collision-free rollouts, fallback row, stall recovery. For diagnosis.
+  std::string trace_csv;
   sim::LidarConfig lidar;              // 1440 beams, 12 m, 240 x 240 at 0.1 m
   sim::Level2Config level2;            // frontier spacing 0.5 m
   sim::OracleConfig oracle;            // turn detection, G1 / G2 walk
@@ -113,6 +118,7 @@ struct EpisodeSpec {
   const sim::PathTurns* turns = nullptr; // sim::DetectTurns(*path, config.oracle)
   NavCase nav_case = NavCase::kA;
   uint64_t seed = 1;                     // planner noise seed
+  std::string trace_key;                 // "speed,link_diameter,episode" of EpisodeConfig::trace_csv rows
 };
 
 struct EpisodeResult {
