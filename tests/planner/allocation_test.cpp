@@ -12,6 +12,7 @@
 #include <new>
 
 #include "pace/planner/log_mppi.h"
+#include "pace/planner/presets.h"
 
 namespace {
 std::atomic<long> g_allocations{0};  // operator new calls
@@ -78,13 +79,16 @@ namespace {
 
 // Counts operator new and (where enabled) malloc across 20 Plan() calls after one warm-up call, and checks
 // the batch buffers never move.
-void ExpectNoAllocationAcrossIterations(int threads) {
+void ExpectNoAllocationAcrossIterations(int threads, const char* preset = nullptr) {
   OccupancyGrid g = OccupancyGrid::Filled(240, 240, 0.1f, kFree);
   for (int r = 100; r < 140; ++r) g.Set(r, 170, kOccupied);
+  for (int r = 0; r < 240; ++r) g.Set(r, 200, kUnknown);  // the braking term looks up unknown cells too
   const Costmap map = *Costmap::FromGrids(g, nullptr, CostmapConfig{});
   PlannerConfig cfg;
   cfg.num_threads = threads;
   cfg.model.accel_max_mps2 = 3.0;
+  cfg.model.decel_max_mps2 = 3.0;
+  if (preset != nullptr) FindRobotPreset(preset)->ApplyTo(cfg, 3.0);
   auto planner = LogMppiPlanner::Create(cfg);
   ASSERT_TRUE(planner.ok());
   PlanResult result;
@@ -97,7 +101,7 @@ void ExpectNoAllocationAcrossIterations(int threads) {
   Pose2D pose;
   for (int i = 0; i < 20; ++i) {
     pose = StepUnicycle(pose, result.command, 0.1);
-    ASSERT_TRUE((*planner)->Plan({pose, result.command}, map, goals, &result).ok());
+    ASSERT_TRUE((*planner)->Plan({pose, result.command, result.control.steer}, map, goals, &result).ok());
   }
   EXPECT_EQ(g_allocations.load() - before, 0) << "operator new called inside Plan()";
   EXPECT_EQ(g_mallocs.load() - mallocs_before, 0) << "malloc called inside Plan()";
@@ -120,6 +124,11 @@ TEST(AllocationTest, CounterSeesAllocations) {
 
 TEST(AllocationTest, PlanDoesNotAllocateOneThread) { ExpectNoAllocationAcrossIterations(1); }
 TEST(AllocationTest, PlanDoesNotAllocateTwoThreads) { ExpectNoAllocationAcrossIterations(2); }
+// The car models add the step-average, yaw-rate and braking passes: they must not allocate either.
+TEST(AllocationTest, PlanDoesNotAllocateForTheCars) {
+  ExpectNoAllocationAcrossIterations(1, "f1tenth");
+  ExpectNoAllocationAcrossIterations(2, "paper-car");
+}
 
 }  // namespace
 }  // namespace pace::planner
