@@ -12,6 +12,10 @@ Rows:
   model              the model with the instructions
 Metrics: IoU per class over the whole grid, and over the forecast region (cells unknown in Level-1);
 subgoal error in metres against G2 (median, p90) and the fraction within 1 m.
+--decode picks how the model rows turn the heatmap into G2 (subgoal.py): argmax (the peak refined by a
+parabola, what the C++ runtime does; default) or soft-argmax (soft-argmax inside the mode: the
+softmax-weighted mean of the cells within --soft-argmax-radius of the peak), reading from model.json which
+activation the exported heatmap has.
 """
 import argparse
 import json
@@ -22,7 +26,7 @@ import time
 import numpy as np
 import torch
 
-from . import dataset, encoding, png
+from . import dataset, encoding, png, subgoal
 
 CLASSES = ("unknown", "free", "occupied")
 # Expected heading change for each severity: the middle of its bin (REFERENCE section 1), degrees.
@@ -111,13 +115,23 @@ def main(argv=None):
     ap.add_argument("--gallery", type=int, default=12, help="samples drawn into the gallery")
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--precision", default="fp32", choices=["fp32", "bf16"])
+    ap.add_argument("--decode", default="argmax", choices=subgoal.DECODINGS, help="G2 decoding of the model rows")
+    ap.add_argument("--soft-argmax-radius", type=float, default=1.0, help="metres, for --decode soft-argmax")
     args = ap.parse_args(argv)
     if args.threads:
         torch.set_num_threads(args.threads)
     os.makedirs(os.path.join(args.out, "gallery"), exist_ok=True)
-    meta = json.load(open(os.path.join(args.model, "model.json")))
+    with open(os.path.join(args.model, "model.json")) as f:
+        meta = json.load(f)
     ts = "forecaster_bf16.ts" if args.precision == "bf16" else "forecaster.ts"
     module = torch.jit.load(os.path.join(args.model, ts))
+    activation = meta.get("subgoal", {}).get("heatmap", "sigmoid")  # exports before the option: sigmoid
+
+    def decode(heatmap):
+        if args.decode == "argmax":
+            return dataset.heatmap_peak_m(heatmap)[0]
+        return subgoal.soft_argmax_in_mode(subgoal.logits_from_heatmap(heatmap, activation),
+                                           args.soft_argmax_radius)[0]
     split = dataset.Split(args.data, args.split)
     n = min(len(split), args.max_samples)
     idx = np.linspace(0, len(split) - 1, n).astype(np.int64)
@@ -137,9 +151,9 @@ def main(argv=None):
             acc["level1-copy"].add(level1, level2, level1, b["subgoal_l1"][j], g2)
             hs = heuristic_subgoal(level1, b["instructions"][j], b["subgoal_l1"][j])
             acc["heuristic-subgoal"].add(level1, level2, level1, hs, g2)
-            p0, _ = dataset.heatmap_peak_m(heat0[j].numpy())
+            p0 = decode(heat0[j].numpy())
             acc["model-null"].add(cls0[j].numpy(), level2, level1, p0, g2)
-            p, _ = dataset.heatmap_peak_m(heat[j].numpy())
+            p = decode(heat[j].numpy())
             acc["model"].add(cls[j].numpy(), level2, level1, p, g2)
             if int(i) in gallery_idx:
                 panels = [png.grid_to_rgb(level1), png.grid_to_rgb(level2), png.grid_to_rgb(cls[j].numpy()),
@@ -159,10 +173,15 @@ def main(argv=None):
             print(f"{done}/{n} samples, {rate:.1f}/s, ETA {(n - done) / rate / 60:.1f} min", file=sys.stderr, flush=True)
     rows = [a.result() for a in acc.values()]
     result = {"model_version": meta.get("model_version"), "split": args.split, "data": os.path.abspath(args.data),
-              "data_manifest_sha256": dataset.manifest_hash(args.data), "precision": args.precision, "rows": rows}
+              "data_manifest_sha256": dataset.manifest_hash(args.data), "precision": args.precision,
+              "decode": args.decode, "rows": rows}
+    if args.decode == "soft-argmax":
+        result["soft_argmax_radius_m"] = args.soft_argmax_radius
     with open(os.path.join(args.out, "metrics.json"), "w") as f:
         json.dump(result, f, indent=2)
     table = markdown(rows, meta)
+    if args.decode != "argmax":
+        table += f"\n\nModel rows decode G2 by soft-argmax inside the mode ({args.soft_argmax_radius} m)."
     with open(os.path.join(args.out, "metrics.md"), "w") as f:
         f.write(table + "\n\nGallery panels: Level-1 | true Level-2 | predicted Level-2 | predicted with null "
                 "instruction. Red cross: true G2; green: predicted.\n")

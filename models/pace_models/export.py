@@ -21,7 +21,7 @@ import warnings
 import numpy as np
 import torch
 
-from . import dataset, encoding, networks
+from . import dataset, encoding, networks, subgoal
 
 
 def encoding_layout():
@@ -96,11 +96,19 @@ def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
     # The serving graphs (networks.ServingForecaster): channels-last weights let oneDNN pick its fast
     # convolution kernels (measured 1.4x on fp32); the bf16 variant, for CPUs with AVX-512 BF16 / AMX, holds
     # bf16 weights and activations with fp32 outputs and no autocast casts in the graph.
-    reference = networks.ExportedForecaster(model).eval()
+    # The heatmap the graphs output follows the subgoal loss the model was trained with (subgoal.py):
+    # sigmoid for mse and focal, the spatial softmax for spatial-ce; runs from before the option used mse.
+    run_args = _run_args(checkpoint, ck)
+    subgoal_loss = run_args.get("subgoal_loss") or "mse"
+    if subgoal_loss not in subgoal.HEATMAP_ACTIVATION:
+        raise ValueError(f"{checkpoint}: unknown subgoal loss '{subgoal_loss}'")
+    activation = subgoal.HEATMAP_ACTIVATION[subgoal_loss]
+    reference = networks.ExportedForecaster(model, activation).eval()
     example = (torch.zeros(1, networks.GRID, networks.GRID, dtype=torch.int8), torch.zeros(1, encoding.ENCODING_SIZE))
     graphs = {"forecaster.ts": torch.float32, "forecaster_bf16.ts": torch.bfloat16}
     for file, dtype in graphs.items():
-        trace_frozen(networks.ServingForecaster(model, dtype).eval(), example).save(os.path.join(out, file))
+        trace_frozen(networks.ServingForecaster(model, dtype, activation).eval(), example).save(
+            os.path.join(out, file))
 
     # Check the saved graphs against the eager reference on a batch of 2 (also proves the batch dimension is
     # free): fp32 to float precision; bf16 (8 bits of mantissa) within a bound on the heatmap and the classes.
@@ -112,15 +120,17 @@ def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
         want = reference(l1, enc)
         for file, dtype in graphs.items():
             got = torch.jit.load(os.path.join(out, file))(l1, enc)
-            heat_diff = float((got[2] - want[2]).abs().max())
+            # A spatial-softmax heatmap sums to 1 over the grid: its bound is relative to the peak value.
+            heat_scale = float(want[2].max()) if activation == "spatial-softmax" else 1.0
+            heat_diff = float((got[2] - want[2]).abs().max()) / max(heat_scale, 1e-30)
             class_agree = float((got[0] == want[0]).float().mean())
             if dtype == torch.float32:
-                max_diff = max(float((x.float() - y.float()).abs().max()) for x, y in zip(want[1:], got[1:]))
+                max_diff = max(float((got[1] - want[1]).abs().max()), heat_diff)
                 if max_diff > 1e-4:
                     raise RuntimeError(f"{file} differs from eager by {max_diff}")
             elif heat_diff > 0.02 or class_agree < 0.99:
-                raise RuntimeError(f"{file}: heatmap differs from eager by {heat_diff}, classes agree on "
-                                   f"{class_agree:.4f} of the cells")
+                raise RuntimeError(f"{file}: heatmap differs from eager by {heat_diff} (relative to {heat_scale:g}), "
+                                   f"classes agree on {class_agree:.4f} of the cells")
 
     meta = {
         "name": name, "version": str(version), "model_version": f"{name}/{version}",
@@ -131,10 +141,14 @@ def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
         "input": {"level1": "int8 (B, 240, 240), -1/0/1, robot frame, core/grid.h raster",
                   "encoding": f"float32 (B, {encoding.ENCODING_SIZE})"},
         "output": {"level2": "int8 (B, 240, 240)", "confidence": "float32 (B, 240, 240)",
-                   "heatmap": "float32 (B, 240, 240), 0..1"},
+                   "heatmap": f"float32 (B, 240, 240), 0..1, {activation} of the subgoal logits"},
+        # How the heatmap was trained and what it is. The runtime's decoding (argmax refined by a parabola)
+        # is valid for both activations; the peak value is a per-cell probability under sigmoid and the
+        # probability mass of the peak cell under spatial-softmax.
+        "subgoal": {"loss": subgoal_loss, "heatmap": activation, "decoding": "argmax"},
         "grid": {"width": networks.GRID, "height": networks.GRID, "resolution_m": dataset.RESOLUTION_M},
         "training": {"data_manifest_sha256": data_hash, "state": ck.get("state", {}),
-                     "run": _portable_args(_run_args(checkpoint, ck)),
+                     "run": _portable_args(run_args),
                      "validation": ck.get("metrics", {})},
         "metrics": metrics or {},
     }

@@ -21,7 +21,7 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
-from . import encoding
+from . import encoding, subgoal
 
 NUM_CLASSES = 3
 GRID = 240
@@ -236,18 +236,20 @@ class ExportedForecaster(nn.Module):
 
     forward(level1: int8 (B, 240, 240), enc: float (B, 36)) ->
         level2: int8 (B, 240, 240) values -1/0/1, confidence: float (B, 240, 240) probability of that class,
-        heatmap: float (B, 240, 240) in 0..1 (sigmoid of the subgoal logits).
+        heatmap: float (B, 240, 240) in 0..1: the subgoal logits through `heatmap` (subgoal.HEATMAP_ACTIVATION
+        of the training loss): "sigmoid" (mse, focal; the default) or "spatial-softmax" (spatial-ce).
     """
 
-    def __init__(self, model: Forecaster):
+    def __init__(self, model: Forecaster, heatmap="sigmoid"):
         super().__init__()
         self.model = model
+        self.heatmap = heatmap
 
     def forward(self, level1, enc):
         map_logits, heat_logits = self.model(one_hot_grid(level1), enc)
         probs = torch.softmax(map_logits.float(), dim=1)
         conf, cls = probs.max(dim=1)
-        return (cls - 1).to(torch.int8), conf, torch.sigmoid(heat_logits.float())
+        return (cls - 1).to(torch.int8), conf, subgoal.heatmap_from_logits(heat_logits, self.heatmap)
 
 
 class ServingForecaster(nn.Module):
@@ -258,16 +260,18 @@ class ServingForecaster(nn.Module):
     - The padded one-hot input is built from the int8 grid padded with -1 (unknown), which equals
       Forecaster._pad of one_hot_grid for cells in {-1, 0, 1} (the runtime admits no others).
     - FiLM through film_channels_last.
+    - The heatmap through `heatmap`, as ExportedForecaster (in float32).
     tests/models compare it with ExportedForecaster; models/README.md, "Serving graph", has the timings.
     """
 
-    def __init__(self, model: Forecaster, dtype=torch.float32):
+    def __init__(self, model: Forecaster, dtype=torch.float32, heatmap="sigmoid"):
         super().__init__()
         self.model = copy.deepcopy(model).to(dtype).to(memory_format=torch.channels_last).eval()
         for m in self.model.modules():
             if isinstance(m, FiLM):
                 m.serving = True
         self.dtype = dtype
+        self.heatmap = heatmap
 
     def forward(self, level1, enc):
         f = self.model
@@ -284,7 +288,7 @@ class ServingForecaster(nn.Module):
             q = probs
         heat_logits = f._crop(f.subgoal_net(q.to(self.dtype), e))[:, 0]
         conf, cls = probs.max(dim=1)
-        return (cls - 1).to(torch.int8), conf, torch.sigmoid(heat_logits.float())
+        return (cls - 1).to(torch.int8), conf, subgoal.heatmap_from_logits(heat_logits, self.heatmap)
 
 
 def count_macs(model, grid=GRID):

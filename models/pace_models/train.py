@@ -3,15 +3,25 @@
   /usr/bin/python3 -m pace_models.train --data DATA --out RUN [--config compact] [--epochs 6]
 
 Losses (paper section IV): map = class-weighted cross-entropy (unknown 1, free 2, occupied 5) + multiclass
-soft Dice; subgoal = MSE between sigmoid(heatmap logits) and a Gaussian at G2, scaled by
---subgoal-weight (the Gaussian covers ~0.3% of the grid, so the raw MSE is ~1e-3 of the map loss).
+soft Dice; subgoal = --subgoal-loss against a Gaussian at G2 (subgoal.py): mse (the paper's: MSE between
+sigmoid(heatmap logits) and the Gaussian), spatial-ce (spatial softmax cross-entropy against the normalised
+Gaussian) or focal (CenterNet's penalty-reduced focal loss, alpha 2, beta 4), scaled by --subgoal-weight
+(default per loss: 1000 for mse, whose raw value is ~1e-3 of the map loss since the Gaussian covers ~0.3% of
+the grid; 1 for the others).
+Mirror augmentation (augment.py): each training sample is mirrored across the robot's x axis (y -> -y: grid
+rows flip, G1/G2 negate y, left and right swap in the instructions) with probability --mirror (0.5; 0 off).
 Instruction dropout: the encoding is zeroed for --cond-dropout (10%) of samples, classifier-free guidance
 style, so the null embedding is a trained "no instruction" input.
 Adam at 1e-4; bf16 autocast on CPU where supported (--bf16 auto); CUDA when present, no code change.
 
 Resume is exact: the epoch's sample order is a function of (seed, epoch), the dropout mask and any other
 per-step randomness a function of (seed, step), and checkpoints hold model, optimiser, step and position.
-Run again with the same --out to resume. Metrics go to RUN/metrics.csv, one row per epoch.
+Run again with the same --out to resume. Metrics go to RUN/metrics.csv, one row per epoch, and learning
+curves to RUN/curves.csv: every --eval-every steps (and at step 0 and the last step) the validation metrics
+on a fixed subset of --val-samples validation records (forecast-region free and occupied IoU, G2 error
+median and share within 1 m for the argmax and the soft-argmax-in-mode decodings); a resumed run drops rows
+past its checkpoint and continues without repeating a step. `python3 -m pace_models.plot_curves RUN` draws
+them.
 """
 import argparse
 import contextlib
@@ -26,7 +36,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from . import dataset, encoding, networks
+from . import augment, dataset, encoding, eval_forecast, networks, subgoal
 
 CLASS_WEIGHTS = (1.0, 2.0, 5.0)  # unknown, free, occupied (paper: weights 5 occupied, 2 free)
 
@@ -63,53 +73,123 @@ def dice_loss(logits, target_idx, eps=1.0):
     return 1.0 - ((2 * inter + eps) / (denom + eps)).mean()
 
 
+def subgoal_part_name(kind):
+    """The subgoal loss's column in logs and metrics.csv ("mse" as before the option existed)."""
+    return kind.replace("-", "_")
+
+
 def losses(model, batch, device, cfg, args, generator, autocast):
     level1, level2, enc = to_tensors(batch, device)
     if args.cond_dropout > 0:
         keep = (torch.rand(enc.shape[0], generator=generator) >= args.cond_dropout).float().to(device)
         enc = enc * keep[:, None]
     target_idx = level2 + 1
-    heat_target = torch.from_numpy(
-        dataset.gaussian_heatmaps(batch["subgoal_l2"], cfg.heatmap_sigma_cells)).to(device)
     with autocast():
         map_logits, heat_logits = model(networks.one_hot_grid(level1), enc)
     weights = torch.tensor(CLASS_WEIGHTS, device=device)
     ce = F.cross_entropy(map_logits.float(), target_idx, weight=weights)
     dice = dice_loss(map_logits, target_idx)
-    mse = F.mse_loss(torch.sigmoid(heat_logits.float()), heat_target)
-    total = ce + dice + args.subgoal_weight * mse
-    return total, {"ce": ce.item(), "dice": dice.item(), "mse": mse.item(), "loss": total.item()}, \
-        (map_logits, heat_logits, level1, level2)
+    sub = subgoal.loss(args.subgoal_loss, heat_logits.float(), batch["subgoal_l2"], cfg.heatmap_sigma_cells)
+    total = ce + dice + args.subgoal_weight * sub
+    return total, {"ce": ce.item(), "dice": dice.item(), subgoal_part_name(args.subgoal_loss): sub.item(),
+                   "loss": total.item()}, (map_logits, heat_logits, level1, level2)
+
+
+def validation_indices(split, max_samples):
+    """The fixed validation subset: max_samples records evenly spaced over the split, the same every time."""
+    n = min(len(split), max_samples)
+    return np.linspace(0, len(split) - 1, n).astype(np.int64)
 
 
 @torch.no_grad()
 def evaluate(model, split, device, cfg, args, autocast, max_samples):
-    """Validation loss, forecast-region free IoU and subgoal error (median metres) on up to max_samples."""
+    """Validation metrics on the fixed subset of up to max_samples records (validation_indices).
+
+    IoU and subgoal error are eval_forecast.Accumulator's (the definitions pace-eval-forecast reports):
+    forecast region = cells unknown in Level-1, IoU summed over the subset; G2 error in metres, decoded by
+    argmax (as the runtime) and by soft-argmax inside the mode (subgoal.decode).
+    """
     model.eval()
-    n = min(len(split), max_samples)
-    idx = np.linspace(0, len(split) - 1, n).astype(np.int64)
-    totals, inter, union, errors = [], 0, 0, []
+    idx = validation_indices(split, max_samples)
+    totals, parts_sum = [], {}
+    acc = {m: eval_forecast.Accumulator(m) for m in subgoal.DECODINGS}
     gen = torch.Generator().manual_seed(0)
     eval_args = argparse.Namespace(**{**vars(args), "cond_dropout": 0.0})
-    for s in range(0, n, args.batch_size):
+    activation = subgoal.HEATMAP_ACTIVATION[args.subgoal_loss]
+    for s in range(0, len(idx), args.batch_size):
         batch = split.batch(idx[s:s + args.batch_size])
         loss, parts, (map_logits, heat_logits, level1, level2) = losses(
             model, batch, device, cfg, eval_args, gen, autocast)
         totals.append(parts["loss"])
-        pred = map_logits.argmax(dim=1) - 1
-        region = level1 == -1
-        p_free = (pred == 0) & region
-        t_free = (level2 == 0) & region
-        inter += (p_free & t_free).sum().item()
-        union += (p_free | t_free).sum().item()
-        heat = torch.sigmoid(heat_logits.float()).cpu().numpy()
-        for h, g in zip(heat, batch["subgoal_l2"]):
-            p, _ = dataset.heatmap_peak_m(h)
-            errors.append(float(np.linalg.norm(p - g)))
+        for k, v in parts.items():
+            parts_sum[k] = parts_sum.get(k, 0.0) + v
+        pred = (map_logits.argmax(dim=1) - 1).cpu().numpy()
+        logits = heat_logits.float().cpu().numpy()
+        for j in range(len(pred)):
+            for method, a in acc.items():
+                p = subgoal.decode(logits[j], method, activation, args.soft_argmax_radius)
+                a.add(pred[j], batch["level2"][j], batch["level1"][j], p, batch["subgoal_l2"][j])
     model.train()
-    return {"val_loss": float(np.mean(totals)), "val_free_iou_forecast": inter / max(union, 1),
-            "val_subgoal_err_median_m": float(np.median(errors)),
-            "val_subgoal_within_1m": float(np.mean(np.array(errors) < 1.0))}
+    arg, soft = acc["argmax"].result(), acc["soft-argmax"].result()
+    batches = max(len(totals), 1)
+    m = {"val_loss": float(np.mean(totals)),
+         "val_free_iou_forecast": arg["forecast_iou_free"],
+         "val_subgoal_err_median_m": arg["subgoal_err_median_m"],
+         "val_subgoal_within_1m": arg["subgoal_within_1m"],
+         "val_occupied_iou_forecast": arg["forecast_iou_occupied"],
+         "val_subgoal_err_median_m_soft": soft["subgoal_err_median_m"],
+         "val_subgoal_within_1m_soft": soft["subgoal_within_1m"]}
+    m.update({f"val_{k}": v / batches for k, v in parts_sum.items() if k != "loss"})
+    return m
+
+
+def append_csv(path, row):
+    """Appends a row to a CSV; if the file has other columns (an older run), rewrites it with their union."""
+    rows, fields = [], list(row)
+    if os.path.exists(path):
+        with open(path, newline="") as f:
+            reader = csv.DictReader(f)
+            old = list(reader.fieldnames or [])
+            rows = list(reader)
+        if old == fields:
+            with open(path, "a", newline="") as f:
+                csv.DictWriter(f, fieldnames=fields).writerow(row)
+            return
+        fields = old + [k for k in fields if k not in old]
+    _write_csv(path, fields, rows + [row])
+
+
+def _write_csv(path, fields, rows):
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, restval="")
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
+def trim_curves(path, last_step):
+    """Drops curves.csv rows after last_step (written after the checkpoint a run resumes from; the resumed
+    run recomputes them) and returns the steps that remain."""
+    if not os.path.exists(path):
+        return set()
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        fields = list(reader.fieldnames or [])
+        rows = list(reader)
+    keep, seen = [], set()
+    for r in rows:
+        step = int(r["step"])
+        if step <= last_step and step not in seen:
+            keep.append(r)
+            seen.add(step)
+    if len(keep) != len(rows):
+        _write_csv(path, fields, keep)
+    return seen
+
+
+CURVE_FIELDS = ("val_loss", "val_free_iou_forecast", "val_occupied_iou_forecast", "val_subgoal_err_median_m",
+                "val_subgoal_within_1m", "val_subgoal_err_median_m_soft", "val_subgoal_within_1m_soft")
 
 
 def save_checkpoint(path, model, opt, state, cfg, args):
@@ -129,7 +209,16 @@ def main(argv=None):
     ap.add_argument("--batch-size", type=int, default=8)
     ap.add_argument("--lr", type=float, default=1e-4)
     ap.add_argument("--cond-dropout", type=float, default=0.1)
-    ap.add_argument("--subgoal-weight", type=float, default=1000.0)
+    ap.add_argument("--subgoal-loss", default="mse", choices=subgoal.LOSSES,
+                    help="G2 heatmap loss (subgoal.py): mse (the paper's), spatial-ce or focal")
+    ap.add_argument("--subgoal-weight", type=float, default=None,
+                    help="weight of the subgoal loss (default: 1000 for mse, 1 for spatial-ce and focal)")
+    ap.add_argument("--mirror", type=float, default=0.5,
+                    help="probability of mirroring a training sample across the robot's x axis (augment.py); 0 off")
+    ap.add_argument("--eval-every", type=int, default=500,
+                    help="steps between validation rows of RUN/curves.csv (0 = none)")
+    ap.add_argument("--soft-argmax-radius", type=float, default=1.0,
+                    help="radius (m) of the soft-argmax-in-mode G2 decoding in the validation metrics")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--threads", type=int, default=0, help="torch intra-op threads (0 = all cores)")
     ap.add_argument("--device", default="auto")
@@ -139,6 +228,10 @@ def main(argv=None):
     ap.add_argument("--log-every", type=int, default=20)
     ap.add_argument("--step-log", default=None, help="append 'step,loss' per step to this CSV (tests, plots)")
     args = ap.parse_args(argv)
+    if args.subgoal_weight is None:
+        args.subgoal_weight = subgoal.DEFAULT_WEIGHTS[args.subgoal_loss]
+    if not 0.0 <= args.mirror <= 1.0:
+        ap.error(f"--mirror {args.mirror}: a probability, 0..1")
 
     if args.threads > 0:
         torch.set_num_threads(args.threads)
@@ -166,6 +259,13 @@ def main(argv=None):
         ck = torch.load(ckpt_path, map_location=device)
         if ck["config"] != cfg.to_json():
             sys.exit(f"{ckpt_path} was trained with config {ck['config']}, not {cfg.to_json()}")
+        # Checkpoints from before these options trained with mse and no mirroring.
+        ck_args = ck.get("args") or {}
+        was = {"subgoal_loss": ck_args.get("subgoal_loss", "mse"), "mirror": ck_args.get("mirror", 0.0)}
+        for k, v in was.items():
+            if getattr(args, k) != v:
+                sys.exit(f"{ckpt_path} was trained with --{k.replace('_', '-')} {v}, not {getattr(args, k)}: "
+                         "resume with the same value")
         model.load_state_dict(ck["model"])
         opt.load_state_dict(ck["optimizer"])
         state = ck["state"]
@@ -176,6 +276,8 @@ def main(argv=None):
                    "torch": torch.__version__, "threads": torch.get_num_threads()}, f, indent=2)
 
     metrics_path = os.path.join(args.out, "metrics.csv")
+    curves_path = os.path.join(args.out, "curves.csv")
+    curve_steps = trim_curves(curves_path, state["step"])
     steps_per_epoch = len(train) // args.batch_size
     total_steps = steps_per_epoch * args.epochs
     if args.max_steps:
@@ -183,12 +285,28 @@ def main(argv=None):
     model.train()
     t0, done_since = time.time(), 0
     running = {}
+
+    def curve_point():
+        """Validation on the fixed subset, appended to curves.csv once per step."""
+        if args.eval_every <= 0 or state["step"] in curve_steps:
+            return
+        m = evaluate(model, val, device, cfg, args, autocast, args.val_samples)
+        row = {"step": state["step"], "epoch": state["epoch"], "samples": state["step"] * args.batch_size,
+               "train_loss": round(running["loss"], 6) if running else "",
+               **{k: round(m[k], 6) for k in CURVE_FIELDS}}
+        append_csv(curves_path, row)
+        curve_steps.add(state["step"])
+        print("curve", json.dumps(row), flush=True)
+
+    if state["step"] == 0:
+        curve_point()
     while state["step"] < total_steps and state["epoch"] < args.epochs:
         perm = np.random.default_rng([args.seed, state["epoch"]]).permutation(len(train))
         while state["pos"] + args.batch_size <= len(perm) and state["step"] < total_steps:
             idx = np.sort(perm[state["pos"]:state["pos"] + args.batch_size])
             gen = torch.Generator().manual_seed(args.seed * 1_000_003 + state["step"])
-            loss, parts, _ = losses(model, train.batch(idx), device, cfg, args, gen, autocast)
+            batch = augment.random_mirror(train.batch(idx), args.mirror, gen)
+            loss, parts, _ = losses(model, batch, device, cfg, args, gen, autocast)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
@@ -203,20 +321,18 @@ def main(argv=None):
             if state["step"] % args.log_every == 0:
                 rate = done_since * args.batch_size / (time.time() - t0)
                 eta = (total_steps - state["step"]) * args.batch_size / max(rate, 1e-9)
+                sub = subgoal_part_name(args.subgoal_loss)
                 print(f"step {state['step']}/{total_steps} epoch {state['epoch']} loss {running['loss']:.4f} "
-                      f"(ce {running['ce']:.3f} dice {running['dice']:.3f} mse {running['mse']:.5f}) "
+                      f"(ce {running['ce']:.3f} dice {running['dice']:.3f} {sub} {running[sub]:.5f}) "
                       f"{rate:.1f} samples/s ETA {eta / 60:.1f} min", flush=True)
+            if args.eval_every > 0 and state["step"] % args.eval_every == 0:
+                curve_point()
             if state["step"] % args.checkpoint_every == 0:
                 save_checkpoint(ckpt_path, model, opt, state, cfg, args)
         if state["pos"] + args.batch_size > len(perm):
             m = evaluate(model, val, device, cfg, args, autocast, args.val_samples)
             row = {"epoch": state["epoch"], "step": state["step"], **{k: round(v, 6) for k, v in running.items()}, **m}
-            new = not os.path.exists(metrics_path)
-            with open(metrics_path, "a", newline="") as f:
-                w = csv.DictWriter(f, fieldnames=list(row))
-                if new:
-                    w.writeheader()
-                w.writerow(row)
+            append_csv(metrics_path, row)
             print("epoch", json.dumps(row), flush=True)
             if m["val_loss"] < state["best_val"]:
                 state["best_val"] = m["val_loss"]
@@ -225,6 +341,7 @@ def main(argv=None):
             state["epoch"] += 1
             state["pos"] = 0
         save_checkpoint(ckpt_path, model, opt, state, cfg, args)
+    curve_point()  # the last step, when it is not a multiple of --eval-every
     # The final weights, whatever the validation said, for short runs and the tests.
     torch.save({"model": model.state_dict(), "config": cfg.to_json(), "state": state, "args": vars(args)},
                os.path.join(args.out, "last.pt"))

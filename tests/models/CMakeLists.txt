@@ -11,6 +11,12 @@ add_test(NAME python.serving_graph
          COMMAND ${PACE_PYTHON} -m unittest -v tests.models.test_serving_graph
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(python.serving_graph PROPERTIES TIMEOUT 300)
+# Forecaster v2 tooling: the mirror augmentation against a hand-made mirror, the subgoal losses, the
+# soft-argmax-in-mode decoding and the spatial-softmax heatmap of the export.
+add_test(NAME python.forecaster_v2
+         COMMAND ${PACE_PYTHON} -m unittest -v tests.models.test_forecaster_v2
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(python.forecaster_v2 PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONPATH=${CMAKE_SOURCE_DIR}/models")
 
 if(PACE_BUILD_MODELS)
   # Export round trip: Python exports a random model with golden outputs, the C++ runtime must agree.
@@ -28,4 +34,11 @@ if(TARGET pace-datagen AND NOT PACE_SANITIZE)
            WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
   set_tests_properties(python.tiny_training PROPERTIES TIMEOUT 900 ENVIRONMENT
     "PACE_DATAGEN=$<TARGET_FILE:pace-datagen>;PACE_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/tiny_training")
+  # Forecaster v2 tooling end to end: every subgoal loss with mirroring, learning curves across a resume,
+  # the plot, a spatial-ce export and both evaluation decodings.
+  add_test(NAME python.training_v2
+           COMMAND ${PACE_PYTHON} -m unittest -v tests.models.test_training_v2
+           WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  set_tests_properties(python.training_v2 PROPERTIES TIMEOUT 900 ENVIRONMENT
+    "PACE_DATAGEN=$<TARGET_FILE:pace-datagen>;PACE_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/training_v2")
 endif()

@@ -1,0 +1,96 @@
+"""Forecaster v2 tooling end to end on a mini dataset made by pace-datagen: every subgoal loss trains with
+mirroring, learning curves are written every --eval-every steps and continue across a resume without
+repeating a step, the plot is drawn, and a spatial-ce run exports a spatial-softmax heatmap that the
+evaluation decodes both ways.
+
+Run by CTest with PACE_DATAGEN (the pace-datagen binary) and PACE_TEST_WORK (a scratch directory) set.
+Expected rows, derived: --eval-every 2 with --max-steps 3 evaluates at steps 0, 2 and 3 (the last step);
+the resumed run to --max-steps 6 adds 4 and 6. A row for step 5 planted in curves.csv before the resume
+stands for an evaluation written after the step-3 checkpoint by a run that then died: it must be dropped.
+"""
+import csv
+import json
+import os
+import subprocess
+import sys
+import unittest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "models"))
+
+from pace_models import eval_forecast, export, plot_curves, subgoal, train  # noqa: E402
+
+
+def curve_rows(run):
+    with open(os.path.join(run, "curves.csv"), newline="") as f:
+        return list(csv.DictReader(f))
+
+
+class TrainingV2Test(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.work = os.environ["PACE_TEST_WORK"]
+        cls.data = os.path.join(cls.work, "data")
+        if not os.path.exists(os.path.join(cls.data, "manifest.json")):
+            subprocess.run([os.environ["PACE_DATAGEN"], "--worlds", "6", "--seed", "5", "--out", cls.data,
+                            "--samples-per-world", "2", "--threads", "2", "--quiet"], check=True)
+
+    def common(self, run, loss):
+        return ["--data", self.data, "--out", run, "--batch-size", "2", "--lr", "1e-3", "--threads", "2",
+                "--val-samples", "2", "--log-every", "2", "--epochs", "100", "--checkpoint-every", "100",
+                "--mirror", "0.5", "--eval-every", "2", "--subgoal-loss", loss]
+
+    def fresh_run(self, name):
+        run = os.path.join(self.work, name)
+        for f in ("checkpoint.pt", "curves.csv", "metrics.csv"):
+            if os.path.exists(os.path.join(run, f)):
+                os.remove(os.path.join(run, f))
+        return run
+
+    def test_losses_curves_resume_plot_export(self):
+        runs = {}
+        for loss in subgoal.LOSSES:
+            with self.subTest(loss):
+                run = self.fresh_run("run-" + loss)
+                runs[loss] = run
+                self.assertEqual(train.main(self.common(run, loss) + ["--max-steps", "3"]), 0)
+                rows = curve_rows(run)
+                self.assertEqual([int(r["step"]) for r in rows], [0, 2, 3])
+                for r in rows:
+                    for k in train.CURVE_FIELDS:
+                        self.assertNotEqual(r[k], "", k)
+                        float(r[k])
+                with open(os.path.join(run, "run.json")) as f:
+                    args = json.load(f)["args"]
+                self.assertEqual(args["subgoal_weight"], subgoal.DEFAULT_WEIGHTS[loss])
+
+        # Resume: a stale row past the checkpoint is dropped, and no step appears twice.
+        run = runs["focal"]
+        with open(os.path.join(run, "curves.csv"), "a") as f:
+            f.write("5" + ",0" * (len(curve_rows(run)[0]) - 1) + "\n")
+        self.assertEqual(train.main(self.common(run, "focal") + ["--max-steps", "6"]), 0)
+        self.assertEqual([int(r["step"]) for r in curve_rows(run)], [0, 2, 3, 4, 6])
+        # Resuming with another subgoal loss (or mirror probability) is refused.
+        with self.assertRaises(SystemExit):
+            train.main(self.common(run, "mse") + ["--max-steps", "8"])
+
+        png_path = os.path.join(self.work, "curves.png")
+        self.assertEqual(plot_curves.main(list(runs.values()) + ["--out", png_path]), 0)
+        with open(png_path, "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+
+        out = os.path.join(self.work, "export-spatial-ce")
+        meta = export.export(os.path.join(runs["spatial-ce"], "last.pt"), out, version="tiny", data_dir=self.data)
+        self.assertEqual(meta["subgoal"], {"loss": "spatial-ce", "heatmap": "spatial-softmax", "decoding": "argmax"})
+        for decode in subgoal.DECODINGS:
+            ev = os.path.join(self.work, "eval-" + decode)
+            self.assertEqual(eval_forecast.main(["--model", out, "--data", self.data, "--out", ev, "--max-samples",
+                                                 "2", "--gallery", "0", "--threads", "2", "--decode", decode]), 0)
+            with open(os.path.join(ev, "metrics.json")) as f:
+                m = json.load(f)
+            self.assertEqual(m["decode"], decode)
+            self.assertEqual([r["row"] for r in m["rows"]][-1], "model")
+
+
+if __name__ == "__main__":
+    unittest.main()
