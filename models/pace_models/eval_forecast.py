@@ -11,7 +11,9 @@ Rows:
   model-null         the model with instructions withheld (the null, all-zero encoding)
   model              the model with the instructions
 Metrics: IoU per class over the whole grid, and over the forecast region (cells unknown in Level-1);
-subgoal error in metres against G2 (median, p90) and the fraction within 1 m.
+subgoal error in metres against G2 (median, p90) and the fraction within 1 m. Every metric has a 95%
+bootstrap interval (--bootstrap resamples of the evaluated samples with replacement, percentiles 2.5 and
+97.5; IoU is recomputed as a ratio of summed intersections and unions in each resample).
 --decode picks how the model rows turn the heatmap into G2 (subgoal.py): argmax (the peak refined by a
 parabola, what the C++ runtime does; default) or soft-argmax (soft-argmax inside the mode: the
 softmax-weighted mean of the cells within --soft-argmax-radius of the peak), reading from model.json which
@@ -29,7 +31,8 @@ import torch
 from . import dataset, encoding, png, subgoal
 
 CLASSES = ("unknown", "free", "occupied")
-# Expected heading change for each severity: the middle of its bin (REFERENCE section 1), degrees.
+# Expected heading change for each severity: the middle of its bin (README, "Conventions": 6 below 30
+# degrees ... 1 at 150 and more), degrees.
 SEVERITY_MID_DEG = {1: 165.0, 2: 135.0, 3: 105.0, 4: 75.0, 5: 45.0, 6: 15.0}
 
 
@@ -61,34 +64,64 @@ def heuristic_subgoal(level1, triples, g1):
 
 
 class Accumulator:
+    """Per-sample intersections / unions (whole grid and forecast region, per class) and subgoal errors."""
+
     def __init__(self, name):
         self.name = name
-        self.inter = np.zeros((2, 3))
-        self.union = np.zeros((2, 3))
+        self.inter = []  # per sample: (2, 3) = (whole, region) x class
+        self.union = []
         self.errors = []
 
     def add(self, pred, truth, level1, subgoal, g2):
         region = level1 == -1
+        inter, union = np.zeros((2, 3)), np.zeros((2, 3))
         for k, cls in enumerate((-1, 0, 1)):
             p, t = pred == cls, truth == cls
-            self.inter[0, k] += np.sum(p & t)
-            self.union[0, k] += np.sum(p | t)
-            self.inter[1, k] += np.sum(p & t & region)
-            self.union[1, k] += np.sum((p | t) & region)
+            inter[0, k] = np.sum(p & t)
+            union[0, k] = np.sum(p | t)
+            inter[1, k] = np.sum(p & t & region)
+            union[1, k] = np.sum((p | t) & region)
+        self.inter.append(inter)
+        self.union.append(union)
         self.errors.append(float(np.linalg.norm(np.asarray(subgoal) - g2)))
 
-    def result(self):
-        iou = self.inter / np.maximum(self.union, 1)
-        e = np.array(self.errors)
+    @staticmethod
+    def metrics(inter, union, errors):
+        """The row's metrics from stacked per-sample arrays: inter, union (n, 2, 3), errors (n,)."""
+        iou = inter.sum(axis=0) / np.maximum(union.sum(axis=0), 1)
+        out = {}
+        for k, c in enumerate(CLASSES):
+            out[f"iou_{c}"] = float(iou[0, k])
+        for k, c in enumerate(CLASSES):
+            out[f"forecast_iou_{c}"] = float(iou[1, k])
+        out["subgoal_err_median_m"] = float(np.median(errors))
+        out["subgoal_err_p90_m"] = float(np.percentile(errors, 90))
+        out["subgoal_within_1m"] = float(np.mean(errors < 1.0))
+        return out
+
+    def result(self, bootstrap=1000, seed=0):
+        inter, union, e = np.array(self.inter), np.array(self.union), np.array(self.errors)
+        point = self.metrics(inter, union, e)
         row = {"row": self.name, "samples": len(e)}
-        for k, c in enumerate(CLASSES):
-            row[f"iou_{c}"] = round(float(iou[0, k]), 4)
-        for k, c in enumerate(CLASSES):
-            row[f"forecast_iou_{c}"] = round(float(iou[1, k]), 4)
-        row["subgoal_err_median_m"] = round(float(np.median(e)), 3)
-        row["subgoal_err_p90_m"] = round(float(np.percentile(e, 90)), 3)
-        row["subgoal_within_1m"] = round(float(np.mean(e < 1.0)), 4)
+        digits = {k: (3 if k.endswith("_m") else 4) for k in point}
+        row.update({k: round(v, digits[k]) for k, v in point.items()})
+        if bootstrap > 0 and len(e) > 1:
+            rng = np.random.default_rng(seed)
+            draws = {k: [] for k in point}
+            for _ in range(bootstrap):
+                i = rng.integers(0, len(e), len(e))
+                for k, v in self.metrics(inter[i], union[i], e[i]).items():
+                    draws[k].append(v)
+            for k, v in draws.items():
+                lo, hi = np.percentile(v, [2.5, 97.5])
+                row[f"{k}_ci95"] = [round(float(lo), digits[k]), round(float(hi), digits[k])]
         return row
+
+
+def cell(row, key):
+    """'value [lo, hi]' when the row has a bootstrap interval for key."""
+    ci = row.get(f"{key}_ci95")
+    return f"{row[key]} [{ci[0]}, {ci[1]}]" if ci else str(row[key])
 
 
 def markdown(rows, meta):
@@ -97,11 +130,40 @@ def markdown(rows, meta):
     keys = ["row", "iou_unknown", "iou_free", "iou_occupied", "forecast_iou_unknown", "forecast_iou_free",
             "forecast_iou_occupied", "subgoal_err_median_m", "subgoal_err_p90_m", "subgoal_within_1m"]
     lines = [f"Model {meta.get('model_version', '?')} on {rows[0]['samples']} held-out test samples "
-             "(fc = forecast region: cells unknown in Level-1)", "",
+             "(fc = forecast region: cells unknown in Level-1); brackets: 95% bootstrap intervals", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        lines.append("| " + " | ".join(str(r[k]) for k in keys) + " |")
+        lines.append("| " + " | ".join(r[k] if k == "row" else cell(r, k) for k in keys) + " |")
     return "\n".join(lines)
+
+
+GALLERY_LABELS = ("LEVEL-1", "GROUND TRUTH", "NULL INSTRUCTION", "MODEL")
+GALLERY_LEGEND = (("X TRUE G2", (255, 40, 40)), ("X PREDICTED G2", (40, 200, 40)), ("X G1", (40, 90, 255)))
+
+
+def gallery_row(panels, g1, g2, pred_null, pred):
+    """One gallery image: the four labelled panels (Level-1, ground truth, null instruction, model) with G1
+    on Level-1, the true G2 on every panel, the predicted G2 on the two model panels, and a legend."""
+    from .plot_curves import draw_text  # the project's 5 x 7 font
+    for k, panel in enumerate(panels):
+        png.mark(panel, g2, GALLERY_LEGEND[0][1])
+        if k == 0:
+            png.mark(panel, g1, GALLERY_LEGEND[2][1])
+        if k == 2:
+            png.mark(panel, pred_null, GALLERY_LEGEND[1][1])
+        if k == 3:
+            png.mark(panel, pred, GALLERY_LEGEND[1][1])
+    sep = np.full((240, 4, 3), 255, np.uint8)
+    body = np.concatenate(sum(([pnl, sep] for pnl in panels), [])[:-1], axis=1)
+    header = np.full((12, body.shape[1], 3), 255, np.uint8)
+    for k, label in enumerate(GALLERY_LABELS):
+        draw_text(header, k * 244 + 3, 3, label)
+    legend = np.full((12, body.shape[1], 3), 255, np.uint8)
+    x = 3
+    for text, colour in GALLERY_LEGEND:
+        draw_text(legend, x, 3, text, colour)
+        x += 6 * len(text) + 18
+    return np.concatenate([header, body, legend], axis=0)
 
 
 def main(argv=None):
@@ -117,6 +179,7 @@ def main(argv=None):
     ap.add_argument("--precision", default="fp32", choices=["fp32", "bf16"])
     ap.add_argument("--decode", default="argmax", choices=subgoal.DECODINGS, help="G2 decoding of the model rows")
     ap.add_argument("--soft-argmax-radius", type=float, default=1.0, help="metres, for --decode soft-argmax")
+    ap.add_argument("--bootstrap", type=int, default=1000, help="bootstrap resamples for the 95%% intervals (0: none)")
     args = ap.parse_args(argv)
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -156,22 +219,15 @@ def main(argv=None):
             p = decode(heat[j].numpy())
             acc["model"].add(cls[j].numpy(), level2, level1, p, g2)
             if int(i) in gallery_idx:
-                panels = [png.grid_to_rgb(level1), png.grid_to_rgb(level2), png.grid_to_rgb(cls[j].numpy()),
-                          png.grid_to_rgb(cls0[j].numpy())]
-                for k, panel in enumerate(panels):
-                    png.mark(panel, g2, (255, 40, 40))
-                    if k == 2:
-                        png.mark(panel, p, (40, 255, 40))
-                    if k == 3:
-                        png.mark(panel, p0, (40, 255, 40))
-                sep = np.full((240, 4, 3), 255, np.uint8)
-                row = np.concatenate(sum(([pnl, sep] for pnl in panels), [])[:-1], axis=1)
+                panels = [png.grid_to_rgb(level1), png.grid_to_rgb(level2), png.grid_to_rgb(cls0[j].numpy()),
+                          png.grid_to_rgb(cls[j].numpy())]
+                row = gallery_row(panels, b["subgoal_l1"][j], g2, p0, p)
                 png.write_png(os.path.join(args.out, "gallery", f"sample-{int(i):06d}.png"), row)
         done = s + len(ids)
         if done % (args.batch_size * 25) == 0 or done == n:
             rate = done / (time.time() - t0)
             print(f"{done}/{n} samples, {rate:.1f}/s, ETA {(n - done) / rate / 60:.1f} min", file=sys.stderr, flush=True)
-    rows = [a.result() for a in acc.values()]
+    rows = [a.result(args.bootstrap) for a in acc.values()]
     result = {"model_version": meta.get("model_version"), "split": args.split, "data": os.path.abspath(args.data),
               "data_manifest_sha256": dataset.manifest_hash(args.data), "precision": args.precision,
               "decode": args.decode, "rows": rows}
@@ -183,8 +239,9 @@ def main(argv=None):
     if args.decode != "argmax":
         table += f"\n\nModel rows decode G2 by soft-argmax inside the mode ({args.soft_argmax_radius} m)."
     with open(os.path.join(args.out, "metrics.md"), "w") as f:
-        f.write(table + "\n\nGallery panels: Level-1 | true Level-2 | predicted Level-2 | predicted with null "
-                "instruction. Red cross: true G2; green: predicted.\n")
+        f.write(table + "\n\nGallery panels: Level-1 | ground-truth Level-2 | predicted with the null "
+                "instruction | predicted with the instructions. Red cross: true G2; green: predicted G2; blue (on "
+                "Level-1): G1.\n")
     print(table)
     return 0
 

@@ -30,7 +30,7 @@ import torch
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "models"))
 
-from pace_models import augment, dataset, encoding, networks, subgoal  # noqa: E402
+from pace_models import augment, dataset, encoding, eval_forecast, networks, subgoal  # noqa: E402
 
 
 def hand_record():
@@ -149,6 +149,52 @@ class SubgoalLossTest(unittest.TestCase):
     def test_focal_positive_cell_is_the_cell_containing_g2(self):
         np.testing.assert_array_equal(subgoal.positive_cells(np.array([[3.05, 1.25], [0.0, -0.01], [-12.0, 11.99]])),
                                       [[132, 150], [119, 120], [239, 0]])
+
+
+class EvalForecastTest(unittest.TestCase):
+    def _grids(self, free_cells_pred, free_cells_true):
+        """4 x 4 grids, Level-1 all unknown (everything is forecast region): predicted / true free on the
+        given flat indices, occupied elsewhere."""
+        pred = np.ones(16, np.int8)
+        pred[free_cells_pred] = 0
+        truth = np.ones(16, np.int8)
+        truth[free_cells_true] = 0
+        return pred.reshape(4, 4), truth.reshape(4, 4), np.full((4, 4), -1, np.int8)
+
+    def test_metrics_and_bootstrap_by_hand(self):
+        acc = eval_forecast.Accumulator("m")
+        # Sample A: free {0, 1} predicted, {0, 1, 2} true: free inter 2, union 3. Sample B: free {0} both:
+        # inter 1, union 1. Summed: free IoU (2 + 1) / (3 + 1) = 0.75. Subgoal errors 0.5 and 3.0 m.
+        p, t, l1 = self._grids([0, 1], [0, 1, 2])
+        acc.add(p, t, l1, (0.5, 0.0), np.zeros(2))
+        p, t, l1 = self._grids([0], [0])
+        acc.add(p, t, l1, (0.0, 3.0), np.zeros(2))
+        row = acc.result(bootstrap=200, seed=3)
+        self.assertEqual(row["forecast_iou_free"], 0.75)
+        self.assertEqual(row["subgoal_err_median_m"], 1.75)
+        self.assertEqual(row["subgoal_within_1m"], 0.5)
+        # Resamples of two samples: {A, A} 2/3, {A, B} 0.75, {B, B} 1: the interval stays inside [2/3, 1].
+        lo, hi = row["forecast_iou_free_ci95"]
+        self.assertGreaterEqual(lo, 0.6666)
+        self.assertLessEqual(hi, 1.0)
+        self.assertLessEqual(lo, 0.75)
+        self.assertGreaterEqual(hi, 0.75)
+        # Identical samples: the interval collapses onto the value.
+        same = eval_forecast.Accumulator("s")
+        for _ in range(5):
+            p, t, l1 = self._grids([0, 1], [0, 1, 2])
+            same.add(p, t, l1, (0.5, 0.0), np.zeros(2))
+        r = same.result(bootstrap=50)
+        self.assertEqual(r["forecast_iou_free_ci95"], [0.6667, 0.6667])
+        self.assertEqual(r["subgoal_err_median_m_ci95"], [0.5, 0.5])
+
+    def test_gallery_row_has_labels_and_legend(self):
+        panels = [np.zeros((240, 240, 3), np.uint8) for _ in range(4)]
+        img = eval_forecast.gallery_row(panels, np.array([1.0, 0.0]), np.array([2.0, 1.0]),
+                                        np.array([-1.0, 0.0]), np.array([3.0, 2.0]))
+        self.assertEqual(img.shape, (12 + 240 + 12, 4 * 240 + 3 * 4, 3))
+        self.assertTrue((img[:12] != 255).any())   # header text drawn
+        self.assertTrue((img[-12:] != 255).any())  # legend drawn
 
 
 class DecodingTest(unittest.TestCase):
