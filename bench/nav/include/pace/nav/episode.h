@@ -118,7 +118,7 @@ struct EpisodeSpec {
   const sim::PathTurns* turns = nullptr; // sim::DetectTurns(*path, config.oracle)
   NavCase nav_case = NavCase::kA;
   uint64_t seed = 1;                     // planner noise seed
-  std::string trace_key;                 // "speed,link_diameter,episode" of EpisodeConfig::trace_csv rows
+  std::string trace_key = "";            // "speed,link_diameter,episode" of EpisodeConfig::trace_csv rows
 };
 
 struct EpisodeResult {
