@@ -216,8 +216,7 @@ inline float RampAverage(float prev, float now, float inv_step) {
 }
 // The speed ramps at the acceleration bound when |v| grows (same sign), at the deceleration bound otherwise.
 inline float SpeedInvStep(float prev, float now, float inv_up, float inv_down) {
-  const bool growing = (std::abs(now) > std::abs(prev)) & ((now >= 0.0f) == (prev >= 0.0f));
-  return growing ? inv_up : inv_down;
+  return SpeedsUp(prev, now) ? inv_up : inv_down;
 }
 inline float Inverse(double step) { return step > 0.0 ? static_cast<float>(1.0 / step) : 0.0f; }
 

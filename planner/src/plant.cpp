@@ -33,8 +33,7 @@ namespace {
 // `from` moved towards `to` by at most `up` when |value| grows and `down` when it shrinks (<= 0: at once).
 double Track(double from, double to, double up, double down) {
   if (to == from) return to;
-  const bool growing = std::fabs(to) > std::fabs(from) && (to >= 0.0) == (from >= 0.0);
-  const double step = growing ? up : down;
+  const double step = SpeedsUp(from, to) ? up : down;
   if (step <= 0.0) return to;
   return to > from ? std::min(to, from + step) : std::max(to, from - step);
 }

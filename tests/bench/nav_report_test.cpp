@@ -1,6 +1,7 @@
 // pace-eval-nav's report: the statistics (t quantile, paired time difference, McNemar), the episodes.csv
 // format (driven_m, files without it) and results.md / pace.png from hand-made rows.
 #include "pace/nav/evaluation.h"
+#include "pace/core/config.h"
 
 #include <gtest/gtest.h>
 
@@ -14,11 +15,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The project's file reader (core/config.h); an unreadable file fails the test with its message.
 std::string Slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  StatusOr<std::string> text = ReadSettingFile("report file", p.string());
+  EXPECT_TRUE(text.ok()) << text.status().ToString();
+  return text.ok() ? *text : std::string();
 }
 
 EpisodeRow Row(char c, double speed, int ld, int episode, bool success, double time_s,

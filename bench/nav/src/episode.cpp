@@ -116,6 +116,7 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
   std::optional<Eigen::Vector2d> g2_world;
   planner::PlanResult plan;
   double t = 0.0;
+  std::ostringstream trace;  // EpisodeConfig::trace_csv rows of this episode
 
   for (int step = 0;; ++step) {
     if (config.record_trajectory) res.trajectory.push_back(pose);
@@ -179,22 +180,13 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
     robot.Command(plan.control);
     ++res.steps;
     if (!config.trace_csv.empty()) {
-      std::ostringstream row;
+      std::ostringstream& row = trace;
       const Eigen::Vector2d g2w = goals.g2 ? pose.ToWorld(*goals.g2) : Eigen::Vector2d(NAN, NAN);
       row << CaseLetter(nav_case) << "," << spec.trace_key << "," << t << "," << pose.x << "," << pose.y << ","
           << pose.theta << "," << robot.actual().v << "," << robot.actual().steer << "," << plan.control.v << ","
           << plan.control.steer << "," << oracle->g1_world.x() << "," << oracle->g1_world.y() << "," << g2w.x()
           << "," << g2w.y() << "," << plan.g2_used << "," << plan.collision_free_rollouts << ","
           << plan.fallback_rollout << "," << plan.stall_recovery << "\n";
-      static std::mutex trace_mutex;
-      std::lock_guard<std::mutex> lock(trace_mutex);
-      const bool fresh = !std::filesystem::exists(config.trace_csv);
-      std::ofstream out(config.trace_csv, std::ios::app);
-      if (fresh) {
-        out << "case,speed,link_diameter,episode,t_s,x,y,theta,v,steer,cmd_v,cmd_steer,g1_x,g1_y,g2_x,g2_y,g2_used,free_rollouts,"
-               "fallback,stall\n";
-      }
-      out << row.str();
     }
 
     bool ended = false;
@@ -218,6 +210,19 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
       if (config.record_trajectory) res.trajectory.push_back(pose);
       break;
     }
+  }
+  if (!config.trace_csv.empty()) {
+    // One append per episode (episodes run on several threads): the rows stay together.
+    static std::mutex trace_mutex;
+    std::lock_guard<std::mutex> lock(trace_mutex);
+    const bool fresh = !std::filesystem::exists(config.trace_csv);
+    std::ofstream out(config.trace_csv, std::ios::app);
+    if (fresh) {
+      out << "case,speed,link_diameter,episode,t_s,x,y,theta,v,steer,cmd_v,cmd_steer,g1_x,g1_y,g2_x,g2_y,g2_used,"
+             "free_rollouts,fallback,stall\n";
+    }
+    out << trace.str();
+    if (!out) return InternalError("episode: cannot write the trace " + config.trace_csv);
   }
   res.time_s = t;
   res.final_distance_m = (pose.position() - goal).norm();

@@ -24,6 +24,7 @@
 // disjoint row ranges may run on different threads.
 #pragma once
 
+#include <cmath>
 #include <string>
 
 #include <Eigen/Core>
@@ -80,6 +81,14 @@ struct MotionModel {
   // Names the first bad field, prefixed with `prefix` (e.g. "planner.model").
   Status Validate(const std::string& prefix = "model") const;
 };
+
+// Whether a speed change from `from` to `to` speeds the robot up (|v| grows without changing direction):
+// the acceleration bound applies, else the deceleration bound. One rule for the clamp's window, the
+// rollout's step averages and the plant's actuators. Branch-free for the batch loops.
+template <typename T>
+inline bool SpeedsUp(T from, T to) {
+  return (std::abs(to) > std::abs(from)) & ((to >= T(0)) == (from >= T(0)));
+}
 
 // One forward-Euler step of the model.
 Pose2D StepModel(const MotionModel& model, const Pose2D& pose, const Control& u, double dt);
