@@ -83,7 +83,7 @@ struct MotionModel {
 };
 
 // Whether a speed change from `from` to `to` speeds the robot up (|v| grows without changing direction):
-// the acceleration bound applies, else the deceleration bound. One rule for the clamp's window, the
+// the acceleration bound applies, else the deceleration bound. One rule for the
 // rollout's step averages and the plant's actuators. Branch-free for the batch loops.
 template <typename T>
 inline bool SpeedsUp(T from, T to) {
