@@ -76,6 +76,10 @@ int main(int argc, char** argv) {
          "--collision-horizon", config.episode.collision_horizon_steps,
          "planner steps within which a collision pays the full collision cost (0: all; planner/README.md)")
       ->capture_default_str();
+  app.add_option("--stall-free-horizon", config.episode.stall_free_horizon_steps,
+                 "planner steps within which a rollout must stay collision-free to count towards stall "
+                 "recovery's free-rollout rule (0: whole horizon; < 0: the planner's default)")
+      ->capture_default_str();
   app.add_option("--trace", config.episode.trace_csv,
                  "append one row per control period of every episode to this CSV (diagnosis; small runs)");
   app.add_option("--horizon", config.episode.horizon_steps,

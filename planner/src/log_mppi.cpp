@@ -41,6 +41,8 @@ Status PlannerConfig::Validate() const {
   PACE_RETURN_IF_ERROR(CheckCount("planner.stall_horizon_steps", stall_horizon_steps, 1, horizon_steps));
   PACE_RETURN_IF_ERROR(CheckCount("planner.stall_hold_steps", stall_hold_steps, 1, 100000));
   PACE_RETURN_IF_ERROR(CheckCount("planner.stall_free_rollouts", stall_free_rollouts, 0, num_rollouts));
+  PACE_RETURN_IF_ERROR(
+      CheckCount("planner.stall_free_horizon_steps", stall_free_horizon_steps, 0, horizon_steps));
   PACE_RETURN_IF_ERROR(noise.Validate("planner.noise"));
   PACE_RETURN_IF_ERROR(model.Validate("planner.model"));
   PACE_RETURN_IF_ERROR(cost.Validate("planner.cost"));
@@ -324,7 +326,8 @@ void LogMppiPlanner::Finish(int trajectory_collision_step, PlanResult* result) {
   result->trajectory_collision_step = trajectory_collision_step;
   result->min_cost = batch_.cost.minCoeff();
   result->collision_free_rollouts = static_cast<int>((batch_.first_collision == n).count());
-  last_free_rollouts_ = result->collision_free_rollouts;
+  const int free_from = config_.stall_free_horizon_steps > 0 ? config_.stall_free_horizon_steps : n;
+  last_free_rollouts_ = static_cast<int>((batch_.first_collision >= free_from).count());
   result->effective_samples = 1.0 / static_cast<double>(weights_.square().sum());
   // Warm start: drop the control being applied, repeat the last one.
   for (int t = 0; t + 1 < n; ++t) {

@@ -18,6 +18,7 @@ std::vector<RobotPreset> MakePresets() {
     p.noise.std_v = 0.5;
     p.noise.std_omega = 0.1;  // steering angle, rad (the authors' u_std [0.5, 0.1])
     p.lethal_margin_cells = 1.0;
+    p.stall_free_horizon_steps = 0;
     p.source =
         "the paper authors' simulation: kinematic bicycle, wheelbase 0.32 m, |delta| <= 0.524 rad, "
         "speed 0.5..v_max, no acceleration limit";
@@ -93,6 +94,7 @@ MotionModel RobotPreset::ModelAt(double v_max_mps) const {
 void RobotPreset::ApplyTo(PlannerConfig& config, double v_max_mps) const {
   config.model = ModelAt(v_max_mps);
   if (horizon_steps > 0) config.horizon_steps = horizon_steps;
+  config.stall_free_horizon_steps = std::min(stall_free_horizon_steps, config.horizon_steps);
   config.noise.std_v = noise.std_v;
   config.noise.std_omega = noise.std_omega;
   config.noise.lognormal_sigma = noise.lognormal_sigma;

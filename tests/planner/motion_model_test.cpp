@@ -185,6 +185,11 @@ TEST(RobotPresetTest, NamedPresetsCarryTheirSourcedLimits) {
   f1.ApplyTo(pc, 4.0);
   EXPECT_DOUBLE_EQ(pc.model.v_max_mps, 4.0);
   EXPECT_TRUE(pc.Validate().ok());
+  // Stall recovery's free-rollout count: 1 s for a robot with a way out (stop, reverse, turn in place),
+  // the whole horizon for the car that has none.
+  EXPECT_EQ(pc.stall_free_horizon_steps, 10);
+  car.ApplyTo(pc, 3.0);
+  EXPECT_EQ(pc.stall_free_horizon_steps, 0);
   const StatusOr<RobotPreset> none = FindRobotPreset("tank");
   ASSERT_FALSE(none.ok());
   EXPECT_EQ(none.status().message(),

@@ -210,11 +210,8 @@ TEST(StallRecoveryTest, ParkedAtTheFinalGoalIsNoStall) {
   }
 }
 
-// Hemmed in: walls 0.6 m from the robot on all four sides (a 1.2 m box whose lethal zone leaves a 0.5 m
-// square). Every rollout that moves more than about 0.25 m hits; only the stop row, the turn-in-place
-// rows and samples that barely move are free, far fewer than 100 of 256. So with stall_free_rollouts =
-// 100 the second call is in recovery although the robot reports 1 m/s (no speed stall).
-TEST(StallRecoveryTest, FewFreeRolloutsTurnItOn) {
+// Walls 0.6 m from the origin on all four sides: a 1.2 m box.
+Costmap HemmedIn() {
   OccupancyGrid g = OccupancyGrid::Filled(240, 240, 0.1f, kFree);
   for (int i = 114; i <= 126; ++i) {
     g.Set(114, i, kOccupied);
@@ -222,7 +219,15 @@ TEST(StallRecoveryTest, FewFreeRolloutsTurnItOn) {
     g.Set(i, 114, kOccupied);
     g.Set(i, 126, kOccupied);
   }
-  const Costmap map = *Costmap::FromGrids(g, nullptr, LidarCostmap());
+  return *Costmap::FromGrids(g, nullptr, LidarCostmap());
+}
+
+// Hemmed in: walls 0.6 m from the robot on all four sides (a 1.2 m box whose lethal zone leaves a 0.5 m
+// square). Every rollout that moves more than about 0.25 m hits; only the stop row, the turn-in-place
+// rows and samples that barely move are free, far fewer than 100 of 256. So with stall_free_rollouts =
+// 100 the second call is in recovery although the robot reports 1 m/s (no speed stall).
+TEST(StallRecoveryTest, FewFreeRolloutsTurnItOn) {
+  const Costmap map = HemmedIn();
   PlannerConfig cfg = StallConfig();
   cfg.stall_free_rollouts = 100;
   auto p = LogMppiPlanner::Create(cfg);
@@ -234,6 +239,30 @@ TEST(StallRecoveryTest, FewFreeRolloutsTurnItOn) {
   EXPECT_LT(r.collision_free_rollouts, 100);
   ASSERT_TRUE((*p)->Plan({{0.0, 0.0, 0.0}, {1.0, 0.0}}, map, goals, &r).ok());
   EXPECT_TRUE(r.stall_recovery);
+}
+
+// The same box, counting only the first step (stall_free_horizon_steps = 1): in one 0.1 s step a rollout
+// moves at most v_max dt = 0.2 m (the model's 2 m/s), less than the 0.25 m from the centre to the lethal
+// zone, so all 256 rollouts are free that far and the rule does not fire. Counted to step 30 (3 s) it
+// fires, as over the whole horizon: nearly every rollout moves farther than 0.25 m in 3 s.
+TEST(StallRecoveryTest, TheFreeRolloutCountHasItsOwnHorizon) {
+  const Costmap map = HemmedIn();
+  const Subgoals goals{{5.0, 0.0}, std::nullopt};
+  for (const int horizon : {1, 30}) {
+    PlannerConfig cfg = StallConfig();
+    cfg.stall_free_rollouts = 100;
+    cfg.stall_free_horizon_steps = horizon;
+    auto p = LogMppiPlanner::Create(cfg);
+    ASSERT_TRUE(p.ok());
+    PlanResult r;
+    ASSERT_TRUE((*p)->Plan({{0.0, 0.0, 0.0}, {1.0, 0.0}}, map, goals, &r).ok());
+    ASSERT_TRUE((*p)->Plan({{0.0, 0.0, 0.0}, {1.0, 0.0}}, map, goals, &r).ok());
+    EXPECT_EQ(r.stall_recovery, horizon == 30) << "free-rollout horizon " << horizon;
+  }
+  PlannerConfig bad;
+  bad.stall_free_horizon_steps = bad.horizon_steps + 1;
+  EXPECT_EQ(LogMppiPlanner::Create(bad).status().message(),
+            "planner.stall_free_horizon_steps = 101 must be in 0..100");
 }
 
 // Stall recovery's pieces (recovery.h): parking at a final goal, and the horizon it switches to.

@@ -88,6 +88,7 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
   config.robot.ApplyTo(pc, config.max_speed_mps);
   if (config.horizon_steps > 0) pc.horizon_steps = config.horizon_steps;
   pc.cost.collision_horizon_steps = config.collision_horizon_steps;
+  if (config.stall_free_horizon_steps >= 0) pc.stall_free_horizon_steps = config.stall_free_horizon_steps;
   pc.cost.braking_weight = config.braking_weight;
   StatusOr<std::unique_ptr<planner::LogMppiPlanner>> made = planner::LogMppiPlanner::Create(pc);
   if (!made.ok()) return made.status().WithPrefix("episode planner");

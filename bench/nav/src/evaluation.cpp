@@ -306,6 +306,7 @@ nlohmann::json SettingsJson(const EvalConfig& c) {
       {"goal_metric", e.goal_metric == planner::GoalMetric::kGeodesic ? "geodesic" : "euclidean"}};
   // Only when set, so that runs from before the option still resume.
   if (e.collision_horizon_steps != 0) j["episode"]["collision_horizon_steps"] = e.collision_horizon_steps;
+  if (e.stall_free_horizon_steps >= 0) j["episode"]["stall_free_horizon_steps"] = e.stall_free_horizon_steps;
   return j;
 }
 

@@ -109,6 +109,11 @@ struct PlannerConfig {
   // Also a stall: the previous call found fewer than this many collision-free rollouts (a corridor where
   // nearly every rollout meets a wall within 10 s). 0: speed only.
   int stall_free_rollouts = 16;
+  // The horizon of that count, steps: a rollout counts as collision-free when its first collision comes
+  // at or after this step (0: the whole horizon). 1 s, not the whole horizon: with a known map ahead (a
+  // Level-2) nearly every 10 s rollout meets a wall somewhere, the rule stayed on and a car that knew more
+  // shuffled where one on Level-1 alone drove (planner/README.md, "Stall recovery").
+  int stall_free_horizon_steps = 10;  // 1 s at dt 0.1
 
   Status Validate() const;
 };

@@ -42,7 +42,12 @@ struct RobotPreset {
   double lethal_margin_cells = kLidarLethalMarginCells;
   double actuation_delay_s = 0.0;  // the simulated robot's command delay (plant.h)
   int horizon_steps = 0;           // planner horizon at dt 0.1 (0: the planner's default, 100 = 10 s)
-  std::string source;              // where the limits come from
+  // PlannerConfig::stall_free_horizon_steps: 1 s for a robot that can stop, turn in place or reverse (its
+  // recovery rows get it out); the whole horizon for a car that can do none of these (paper-car), whose
+  // only way out of a spot where every 10 s rollout meets a wall is stall recovery's short collision
+  // horizon (planner/README.md, "Stall recovery").
+  int stall_free_horizon_steps = 10;
+  std::string source;  // where the limits come from
 
   // The preset's model, noise and horizon into `config`, with top speed v_max_mps (> 0; keeps the
   // preset's when 0). The top speed also bounds reversing: v_min >= -v_max.
