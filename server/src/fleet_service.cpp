@@ -11,6 +11,7 @@
 #include <optional>
 #include <set>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "auth.h"
@@ -68,6 +69,10 @@ struct RobotEntry {
   EstopRecord estop;
   std::shared_ptr<ConnectReactor> stream;
   std::vector<TrackedNote> notes;  // active, in issue order
+  // For GetRobotView: shared and immutable, so a view copies them after the registry lock is released.
+  std::shared_ptr<const v1::Observation> last_observation;
+  std::shared_ptr<const v1::ForecastUpdate> last_forecast;
+  Pose2D last_forecast_pose;  // of the observation last_forecast answers
 };
 
 // The registry and everything the RPCs share.
@@ -102,14 +107,17 @@ class FleetCore {
   // Stream events.
   Status Attach(const std::string& robot_id, std::shared_ptr<ConnectReactor> stream);
   void Detach(const std::string& robot_id, ConnectReactor* stream);
-  std::vector<Instruction> OnObservation(const std::string& robot_id, const Pose2D& pose, double odometry_m);
+  std::vector<Instruction> OnObservation(const std::string& robot_id, const Pose2D& pose, double odometry_m,
+                                         std::shared_ptr<const v1::Observation> observation);
   void MarkDelivered(const std::string& robot_id, const std::vector<std::string>& ids);
   void Ack(const std::string& robot_id, const std::string& id);
-  void RecordForecast(const std::string& robot_id, double latency_ms);
+  void RecordForecast(const std::string& robot_id, double latency_ms,
+                      std::shared_ptr<const v1::ForecastUpdate> forecast, const Pose2D& observation_pose);
 
   // Supervisor RPCs.
   Status SendInstruction(const v1::SendInstructionRequest& req, v1::SendInstructionResponse* resp);
   void ListRobots(v1::ListRobotsResponse* resp);
+  Status GetRobotView(const std::string& robot_id, v1::RobotView* view);
   Status EmergencyStop(const v1::EmergencyStopRequest& req, v1::EmergencyStopResponse* resp);
   void AddWatcher(std::shared_ptr<WatchReactor> w);
   void RemoveWatcher(WatchReactor* w);
@@ -124,6 +132,7 @@ class FleetCore {
   void Persist(const TrackedNote& note);
   void PushInstructions(Deferred& post, RobotEntry& r);
   void FillActive(const RobotEntry& r, google::protobuf::RepeatedPtrField<v1::ActiveInstruction>* out) const;
+  void FillStatus(const std::string& id, const RobotEntry& r, int64_t now, v1::RobotStatus* s) const;
   void DropInactive(RobotEntry& r);
   std::vector<std::string> Targets(bool all, const google::protobuf::RepeatedPtrField<std::string>& ids);
   void TimerLoop();
@@ -274,6 +283,7 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
     uint64_t sequence = 0;
     models::ForecastInput input;
     Clock::time_point received;
+    Pose2D pose;  // the frame of the forecast that answers it
   };
 
   void TakeNextLocked() {
@@ -360,12 +370,13 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
     if (Status s = models::ValidateForecastInput(input); !s.ok()) return SendError(seq, s);
     have_sequence_ = true;
     last_sequence_ = seq;
-    const std::vector<Instruction> supervisor = core_->OnObservation(robot_id_, *pose, obs.odometry_m());
+    const std::vector<Instruction> supervisor = core_->OnObservation(
+        robot_id_, *pose, obs.odometry_m(), std::make_shared<const v1::Observation>(obs));
     input.instructions = MergeInstructions(supervisor, *onboard);
     bool submit;
     {
       std::lock_guard<std::mutex> lock(wmu_);
-      pending_ = Pending{seq, std::move(input), received};  // supersedes a waiting older one
+      pending_ = Pending{seq, std::move(input), received, *pose};  // supersedes a waiting older one
       submit = !inflight_;
       if (submit) inflight_ = true;
     }
@@ -405,9 +416,10 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
       item.cancelled = [this] { return cancelled_.load(); };  // `done` keeps this alive
       const uint64_t seq = p.sequence;
       const Clock::time_point received = p.received;
+      const Pose2D pose = p.pose;
       std::shared_ptr<ConnectReactor> self = SelfRef();
-      item.done = [self, seq, received](StatusOr<Forecast> f) {
-        self->OnForecast(seq, received, std::move(f));
+      item.done = [self, seq, received, pose](StatusOr<Forecast> f) {
+        self->OnForecast(seq, received, pose, std::move(f));
       };
       Status s = batcher->Submit(std::move(item));
       if (s.ok()) return;  // OnForecast continues
@@ -416,7 +428,7 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
   }
 
   // Batcher thread.
-  void OnForecast(uint64_t seq, Clock::time_point received, StatusOr<Forecast> f) {
+  void OnForecast(uint64_t seq, Clock::time_point received, const Pose2D& pose, StatusOr<Forecast> f) {
     if (f.ok()) {
       v1::FleetMessage m;
       v1::ForecastUpdate* u = m.mutable_forecast();
@@ -424,8 +436,9 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
       proto::ForecastToProto(*f, /*with_confidence=*/false, u->mutable_forecast());
       const double latency = MsSince(received);
       u->set_latency_ms(latency);
+      auto kept = std::make_shared<const v1::ForecastUpdate>(*u);
       Enqueue(std::move(m), Kind::kForecast);
-      core_->RecordForecast(robot_id_, latency);
+      core_->RecordForecast(robot_id_, latency, std::move(kept), pose);
     } else if (f.status().code() != StatusCode::kCancelled) {
       SendError(seq, f.status());
     }
@@ -681,13 +694,15 @@ void FleetCore::Detach(const std::string& robot_id, ConnectReactor* stream) {
 }
 
 std::vector<Instruction> FleetCore::OnObservation(const std::string& robot_id, const Pose2D& pose,
-                                                  double odometry_m) {
+                                                  double odometry_m,
+                                                  std::shared_ptr<const v1::Observation> observation) {
   Deferred post;
   std::lock_guard<std::mutex> lock(mu_);
   RobotEntry* r = Find(robot_id);
   if (r == nullptr) return {};
   r->last_seen_ns = UnixNowNs();
   r->pose = pose;
+  post.Add([old = std::exchange(r->last_observation, std::move(observation))] {});  // freed after the lock
   // Travel since the previous observation; a robot whose odometry restarted (lower value) counts as 0.
   const double delta = r->odometry_m ? std::max(0.0, odometry_m - *r->odometry_m) : 0.0;
   r->odometry_m = odometry_m;
@@ -742,13 +757,17 @@ void FleetCore::Ack(const std::string& robot_id, const std::string& id) {
   }
 }
 
-void FleetCore::RecordForecast(const std::string& robot_id, double latency_ms) {
+void FleetCore::RecordForecast(const std::string& robot_id, double latency_ms,
+                               std::shared_ptr<const v1::ForecastUpdate> forecast,
+                               const Pose2D& observation_pose) {
   Deferred post;
   std::lock_guard<std::mutex> lock(mu_);
   RobotEntry* r = Find(robot_id);
   if (r == nullptr) return;
   r->last_forecast_ns = UnixNowNs();
   r->last_latency_ms = latency_ms;
+  post.Add([old = std::exchange(r->last_forecast, std::move(forecast))] {});  // freed after the lock
+  r->last_forecast_pose = observation_pose;
   if (latency_ms > deps_.config.latency_alert_ms) {
     Publish(post, v1::FLEET_EVENT_TYPE_FORECAST_LATENCY_ALERT, robot_id, "",
             "forecast took " + std::to_string(static_cast<int>(latency_ms)) + " ms", latency_ms);
@@ -861,21 +880,49 @@ Status FleetCore::SendInstruction(const v1::SendInstructionRequest& req, v1::Sen
   return Status::Ok();
 }
 
+void FleetCore::FillStatus(const std::string& id, const RobotEntry& r, int64_t now,
+                           v1::RobotStatus* s) const {
+  s->set_robot_id(id);
+  s->set_connected(r.connected);
+  s->set_last_seen_unix_ns(r.last_seen_ns);
+  proto::PoseToProto(r.pose, s->mutable_pose());
+  FillActive(r, s->mutable_instructions());
+  s->set_forecast_age_ms(r.last_forecast_ns > 0 ? (now - r.last_forecast_ns) / 1e6 : -1.0);
+  s->set_forecast_latency_ms(r.last_latency_ms);
+  s->set_emergency_stopped(r.estop.engaged);
+  if (r.last_observation) *s->mutable_velocity() = r.last_observation->velocity();
+}
+
 void FleetCore::ListRobots(v1::ListRobotsResponse* resp) {
-  Deferred post;
   std::lock_guard<std::mutex> lock(mu_);
   const int64_t now = UnixNowNs();
-  for (const auto& [id, r] : robots_) {
-    v1::RobotStatus* s = resp->add_robots();
-    s->set_robot_id(id);
-    s->set_connected(r.connected);
-    s->set_last_seen_unix_ns(r.last_seen_ns);
-    proto::PoseToProto(r.pose, s->mutable_pose());
-    FillActive(r, s->mutable_instructions());
-    s->set_forecast_age_ms(r.last_forecast_ns > 0 ? (now - r.last_forecast_ns) / 1e6 : -1.0);
-    s->set_forecast_latency_ms(r.last_latency_ms);
-    s->set_emergency_stopped(r.estop.engaged);
+  for (const auto& [id, r] : robots_) FillStatus(id, r, now, resp->add_robots());
+}
+
+Status FleetCore::GetRobotView(const std::string& robot_id, v1::RobotView* view) {
+  if (robot_id.empty()) return InvalidArgumentError("robot_id is empty");
+  std::shared_ptr<const v1::Observation> observation;
+  std::shared_ptr<const v1::ForecastUpdate> forecast;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    const RobotEntry* r = Find(robot_id);
+    if (r == nullptr) {
+      return NotFoundError(
+          "robot \"" + robot_id +
+          "\": " + (auth_.enabled() ? "no such robot is configured" : "no robot with this id has connected"));
+    }
+    FillStatus(robot_id, *r, UnixNowNs(), view->mutable_status());
+    observation = r->last_observation;
+    forecast = r->last_forecast;
+    if (forecast) {
+      proto::PoseToProto(r->last_forecast_pose, view->mutable_forecast_pose());
+      view->set_forecast_sent_unix_ns(r->last_forecast_ns);
+    }
   }
+  // The grids are copied outside the registry lock: the shared messages are never modified.
+  if (observation) *view->mutable_observation() = *observation;
+  if (forecast) *view->mutable_forecast() = *forecast;
+  return Status::Ok();
 }
 
 Status FleetCore::EmergencyStop(const v1::EmergencyStopRequest& req, v1::EmergencyStopResponse* resp) {
@@ -982,6 +1029,16 @@ class FleetServiceImpl final : public v1::Fleet::CallbackService {
     Status s = Supervisor(ctx);
     if (s.ok()) s = core_->SendInstruction(*req, resp);
     Count("SendInstruction", s);
+    reactor->Finish(proto::ToGrpcStatus(s));
+    return reactor;
+  }
+
+  grpc::ServerUnaryReactor* GetRobotView(grpc::CallbackServerContext* ctx, const v1::GetRobotViewRequest* req,
+                                         v1::RobotView* view) override {
+    auto* reactor = ctx->DefaultReactor();
+    Status s = Supervisor(ctx);
+    if (s.ok()) s = core_->GetRobotView(req->robot_id(), view);
+    Count("GetRobotView", s);
     reactor->Finish(proto::ToGrpcStatus(s));
     return reactor;
   }

@@ -423,5 +423,69 @@ TEST(FleetServiceTest, EmergencyStopReachesEveryRobotAndIsLatched) {
   ASSERT_TRUE(r3.WaitFor(engaged));
 }
 
+grpc::Status View(int port, const std::string& token, const std::string& robot_id, v1::RobotView* view) {
+  auto stub = Stub(port);
+  grpc::ClientContext ctx;
+  ctx.AddMetadata("authorization", "Bearer " + token);
+  v1::GetRobotViewRequest req;
+  req.set_robot_id(robot_id);
+  return stub->GetRobotView(&ctx, req, view);
+}
+
+TEST(FleetServiceTest, RobotViewHasTheLatestObservationAndTheForecastWithItsFrame) {
+  Env env;
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  v1::RobotView view;
+  // Before anything arrived: a configured robot has a view with neither observation nor forecast.
+  ASSERT_TRUE(View(server->port(), "sup", "r1", &view).ok());
+  EXPECT_EQ(view.status().robot_id(), "r1");
+  EXPECT_FALSE(view.has_observation());
+  EXPECT_FALSE(view.has_forecast());
+  EXPECT_EQ(view.forecast_sent_unix_ns(), 0);
+
+  TestRobot r1(server->port(), "r1", "t1");
+  ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+  v1::RobotMessage first = Observation(1, 2.0);  // pose x = odometry = 2 m
+  first.mutable_observation()->mutable_velocity()->set_v(0.75);
+  ASSERT_TRUE(r1.Write(first));
+  auto f1 = r1.WaitFor([](const v1::FleetMessage& m) { return m.has_forecast(); });
+  ASSERT_TRUE(f1);
+  // The forecast answers observation 1, so its frame is that observation's pose (2, 0).
+  ASSERT_TRUE(View(server->port(), "sup", "r1", &view).ok());
+  ASSERT_TRUE(view.has_forecast());
+  EXPECT_EQ(view.forecast().observation_sequence(), 1u);
+  EXPECT_EQ(view.forecast().forecast().level2().cells(), f1->forecast().forecast().level2().cells());
+  EXPECT_EQ(view.forecast_pose().x(), 2.0);
+  EXPECT_GT(view.forecast_sent_unix_ns(), 0);
+  EXPECT_EQ(view.status().velocity().v(), 0.75);
+
+  // A second observation at 3 m replaces the first in the view, grid and G1 as the robot sent them.
+  v1::RobotMessage second = Observation(2, 3.0);
+  ASSERT_TRUE(r1.Write(second));
+  ASSERT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) {
+    return m.has_forecast() && m.forecast().observation_sequence() == 2;
+  }));
+  ASSERT_TRUE(View(server->port(), "sup", "r1", &view).ok());
+  EXPECT_EQ(view.observation().sequence(), 2u);
+  EXPECT_EQ(view.observation().pose().x(), 3.0);
+  EXPECT_EQ(view.observation().level1_subgoal().x(), 3.0);
+  EXPECT_EQ(view.observation().level1().cells(), second.observation().level1().cells());
+  EXPECT_EQ(view.status().pose().x(), 3.0);
+}
+
+TEST(FleetServiceTest, RobotViewRefusesUnknownRobotsAndNonSupervisors) {
+  Env env;
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  v1::RobotView view;
+  grpc::Status s = View(server->port(), "sup", "nobody", &view);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_NE(s.error_message().find("\"nobody\""), std::string::npos) << s.error_message();
+  EXPECT_EQ(View(server->port(), "sup", "", &view).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(View(server->port(), "t1", "r1", &view).error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_EQ(View(server->port(), "wrong", "r1", &view).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+}
+
 }  // namespace
 }  // namespace pace::server
