@@ -14,3 +14,4 @@ pace_warnings(pace_client)
 
 add_subdirectory(apps)  # pace-robot, pace-oracle, pace-supervisor, pace-fleet-report
 add_subdirectory(tools)  # pace-parse
+add_subdirectory(console)  # pace-console, the supervisor console in the browser

@@ -11,9 +11,13 @@ foreach(t pace_core pace_sim pace_planner pace-datagen)
                            "^pace_client|^pace::client"
                            REASON "core/, sim/ and planner/ build with the standard library and Eigen alone")
 endforeach()
-foreach(t pace_client pace-robot pace-oracle pace-supervisor pace-parse pace-fleet-report)
+foreach(t pace_client pace-robot pace-oracle pace-supervisor pace-parse pace-fleet-report pace_console pace-console)
   pace_forbid_dependencies(TARGET ${t} FORBID "${_pace_torch}" "^pace_models$|^pace::models$" "^pace_server|^pace::server"
                            REASON "the robot-side client and its tools never link the models or the server")
 endforeach()
 pace_forbid_dependencies(TARGET pace-supervisor FORBID "^pace_sim|^pace::sim"
                          REASON "pace-supervisor is a pure Fleet client; the simulation co-driver is pace-oracle")
+foreach(t pace_console pace-console)
+  pace_forbid_dependencies(TARGET ${t} FORBID "^pace_sim|^pace::sim" "^pace_language|^pace::language"
+                           REASON "pace-console is a pure supervisor client: parsing and fleet state are the server's")
+endforeach()

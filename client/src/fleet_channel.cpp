@@ -19,7 +19,8 @@ StatusOr<FleetChannel> FleetChannel::Open(const FleetConnection& c) {
     out.token_ = *std::move(token);
   }
   PACE_ASSIGN_OR_RETURN(std::shared_ptr<grpc::ChannelCredentials> credentials, MakeChannelCredentials(c.tls));
-  out.stub_ = v1::Fleet::NewStub(grpc::CreateChannel(c.server, credentials));
+  out.channel_ = grpc::CreateChannel(c.server, credentials);
+  out.stub_ = v1::Fleet::NewStub(out.channel_);
   return out;
 }
 

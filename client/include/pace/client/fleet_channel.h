@@ -37,6 +37,8 @@ class FleetChannel {
   static StatusOr<FleetChannel> Open(const FleetConnection& connection);
 
   v1::Fleet::Stub& stub() const { return *stub_; }
+  // The channel itself, for the other services of the same server (e.g. Language), with the same TLS.
+  const std::shared_ptr<grpc::Channel>& channel() const { return channel_; }
   const std::string& server() const { return server_; }
   // Adds "authorization: Bearer <token>" to `ctx` when there is a token.
   void Authorize(grpc::ClientContext* ctx) const;
@@ -44,6 +46,7 @@ class FleetChannel {
  private:
   std::string server_;
   std::string token_;
+  std::shared_ptr<grpc::Channel> channel_;
   std::shared_ptr<v1::Fleet::Stub> stub_;
 };
 
