@@ -19,7 +19,12 @@ PACKAGES=(
   libopenblas0-openmp
   # fuzzing (libFuzzer ships with clang); the format check (tests/layout/check_format.sh)
   clang clang-format
+  # the supervisor console's browser test (tests/console): headless Chromium driven from Node.js
+  chromium nodejs
 )
+# npm: Debian's package, unless the installed Node.js already brings its own (e.g. a NodeSource build, whose
+# nodejs conflicts with Debian's npm).
+command -v npm >/dev/null 2>&1 || PACKAGES+=(npm)
 
 if [ "$(id -u)" -eq 0 ]; then SUDO=(); else SUDO=(sudo); fi
 
@@ -32,11 +37,20 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup-deps: all ${#PACKAGES[@]} packages already installed"
-  exit 0
+else
+  echo "setup-deps: installing ${#missing[@]} packages: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  "${SUDO[@]}" apt-get update -qq
+  "${SUDO[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-echo "setup-deps: installing ${#missing[@]} packages: ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-"${SUDO[@]}" apt-get update -qq
-"${SUDO[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# puppeteer-core for the console's browser test, exactly as tests/console/package-lock.json pins it (it
+# downloads no browser: the test drives Debian's chromium). As the calling user, not root; again only when
+# the lock file changed. After this, the tests need no network.
+console_tests="$(cd "$(dirname "$0")/.." && pwd)/tests/console"
+installed_lock="$console_tests/node_modules/.package-lock.json"
+if [ ! -f "$installed_lock" ] || [ "$console_tests/package-lock.json" -nt "$installed_lock" ]; then
+  echo "setup-deps: npm ci in tests/console (puppeteer-core)"
+  (cd "$console_tests" && npm ci --no-audit --no-fund --loglevel=error)
+fi
 echo "setup-deps: done"
