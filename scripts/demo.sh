@@ -2,7 +2,8 @@
 # The main job: builds the Release configuration and runs the fleet demo — pace-server with the shipped
 # model, simulated robots in held-out worlds, the oracle supervisor co-driving them with pace notes. Prints
 # each robot's outcome and the forecast age, and writes a PNG of all trajectories (build/demo/fleet.png).
-# Loopback only, bounded in time.
+# While it runs it prints the address of the supervisor console (pace-console) to watch the fleet live in a
+# browser. Loopback only, bounded in time.
 #   scripts/demo.sh [--robots N] [--max-time S]     (other flags go to scripts/fleet_demo.sh)
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -2,9 +2,12 @@
 # The fleet demo: pace-server with the shipped model, N simulated robots (pace-robot) in held-out worlds
 # (the test split of freshly generated worlds), and the oracle supervisor co-driving all of them with
 # natural-language pace notes. Prints the per-robot outcome table and the fleet's forecast age p99, writes a
-# PNG of all trajectories. Loopback only; bounded in time.
+# PNG of all trajectories. Loopback only; bounded in time. While it runs, pace-console serves the supervisor
+# console (client/console/README.md) on --console (default 127.0.0.1:8470, or a free port when that one is
+# taken): its address and token are printed so a person can watch the fleet live.
 #
 #   scripts/fleet_demo.sh [--build DIR] [--robots N] [--rate HZ] [--max-time S] [--out DIR] [--robot PRESET]
+#                         [--console HOST:PORT | --no-console]
 #   (--robot: every robot's preset, planner/presets.h, e.g. f1tenth for a fleet of cars; default diff-drive)
 #   (model: $PACE_MODEL_DIR, else models/weights/compact)
 set -euo pipefail
@@ -15,6 +18,7 @@ RATE=5
 MAX_TIME=60
 OUT="$ROOT/build/demo"
 ROBOT_PRESET=diff-drive
+CONSOLE=127.0.0.1:8470
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --build) BUILD="$2"; shift 2 ;;
@@ -23,6 +27,8 @@ while [[ $# -gt 0 ]]; do
     --max-time) MAX_TIME="$2"; shift 2 ;;
     --out) OUT="$2"; shift 2 ;;
     --robot) ROBOT_PRESET="$2"; shift 2 ;;
+    --console) CONSOLE="$2"; shift 2 ;;
+    --no-console) CONSOLE=""; shift ;;
     *) echo "fleet_demo.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -74,6 +80,28 @@ for _ in $(seq 1 600); do
 done
 grep -q "ready" "$WORK/server.log" || { echo "fleet_demo.sh: server not ready" >&2; cat "$WORK/server.log" >&2; exit 1; }
 echo "pace-server on 127.0.0.1:$PORT, model $MODEL; $ROBOTS robots at $RATE Hz"
+
+# The supervisor console, so a person can watch: the fixed address when it is free, else one the OS picks.
+if [[ -n "$CONSOLE" && -x "$BIN/pace-console" ]]; then
+  for listen in "$CONSOLE" "${CONSOLE%:*}:0"; do
+    "$BIN/pace-console" --listen "$listen" --server "127.0.0.1:$PORT" >"$WORK/console.log" 2>&1 &
+    CONSOLE_PID=$!
+    for _ in $(seq 1 50); do
+      grep -q "console on http" "$WORK/console.log" && break
+      kill -0 "$CONSOLE_PID" 2>/dev/null || break
+      sleep 0.1
+    done
+    if grep -q "console on http" "$WORK/console.log"; then PIDS+=("$CONSOLE_PID"); break; fi
+    kill "$CONSOLE_PID" 2>/dev/null || true
+  done
+  CONSOLE_URL=$(grep -o "http://[^ ]*/" "$WORK/console.log" | head -n 1 || true)
+  if [[ -n "$CONSOLE_URL" ]]; then
+    echo "watch live: $CONSOLE_URL  (supervisor token: supervisor-demo-token; the console stops with the demo)"
+  else
+    echo "fleet_demo.sh: pace-console did not start (the demo goes on without it):" >&2
+    cat "$WORK/console.log" >&2
+  fi
+fi
 
 ORACLE_ARGS=()
 ROBOT_PIDS=()
