@@ -118,20 +118,33 @@ StatusOr<PgmImage> ParsePgm(const std::vector<uint8_t>& b, const std::string& so
   if (magic != "P5" && magic != "P2") return InvalidArgumentError(source + ": not a PGM (expected P5 or P2)");
   PgmImage img;
   char* end = nullptr;
+  // Header numbers are plain decimal tokens in range; strtol alone would wrap "4294967297" to 1 and read
+  // "6x" as 6.
+  const auto header_int = [](const std::string& t, long lo, long hi, int* out) {
+    if (t.empty() || t.size() > 9 || t.find_first_not_of("0123456789") != std::string::npos) return false;
+    const long v = std::strtol(t.c_str(), nullptr, 10);
+    if (v < lo || v > hi) return false;
+    *out = static_cast<int>(v);
+    return true;
+  };
   const std::string ws = next_token(), hs = next_token(), ms = next_token();
-  img.width = static_cast<int>(std::strtol(ws.c_str(), &end, 10));
-  img.height = static_cast<int>(std::strtol(hs.c_str(), &end, 10));
-  img.maxval = static_cast<int>(std::strtol(ms.c_str(), &end, 10));
-  if (img.width <= 0 || img.height <= 0 || img.width > 20000 || img.height > 20000) {
+  if (!header_int(ws, 1, 20000, &img.width) || !header_int(hs, 1, 20000, &img.height)) {
     return InvalidArgumentError(source + ": bad size " + ws + " x " + hs);
   }
-  if (img.maxval <= 0 || img.maxval > 65535) return InvalidArgumentError(source + ": bad maxval " + ms);
+  if (!header_int(ms, 1, 65535, &img.maxval)) return InvalidArgumentError(source + ": bad maxval " + ms);
   const size_t n = static_cast<size_t>(img.width) * img.height;
+  // The pixels must be there before they are allocated: a 20-byte header may declare 20000 x 20000.
+  // Binary: n (or 2n) bytes after the one whitespace; ASCII: at least a digit and a separator per pixel.
+  const size_t after = pos + 1 <= b.size() ? b.size() - (pos + 1) : 0;
+  const size_t needed = magic == "P5" ? n * (img.maxval > 255 ? 2 : 1) : 2 * n - 1;
+  if (after < needed) {
+    return InvalidArgumentError(source + ": truncated pixel data (" + ws + " x " + hs + " pixels need " +
+                                std::to_string(needed) + " bytes, " + std::to_string(after) + " follow)");
+  }
   img.pixels.resize(n);
   if (magic == "P5") {
     ++pos;  // the single whitespace after maxval
     const size_t bytes = img.maxval > 255 ? 2 : 1;
-    if (b.size() < pos + n * bytes) return InvalidArgumentError(source + ": truncated pixel data");
     for (size_t i = 0; i < n; ++i) {
       img.pixels[i] =
           bytes == 1 ? b[pos + i] : static_cast<uint16_t>((b[pos + 2 * i] << 8) | b[pos + 2 * i + 1]);

@@ -102,6 +102,41 @@ TEST(RosMapTest, BadPgmIsRejected) {
   EXPECT_EQ(ImportRosMap("/nonexistent/map.yaml").status().code(), StatusCode::kNotFound);
 }
 
+// Found by tests/fuzz (ros_map): a 20-byte header declaring 20000 x 20000 pixels made ParsePgm allocate
+// 800 MB (16-bit) before it looked for the pixels, and ImportRosMap took seconds per such file; the
+// pixel data must now be there first. 20000 * 20000 * 2 bytes = 800000000.
+TEST(RosMapTest, HugeDeclaredSizeWithoutPixelsIsRejectedBeforeAllocating) {
+  const std::string binary = "P5\n20000 20000\n65535\n";
+  auto b = ParsePgm(std::vector<uint8_t>(binary.begin(), binary.end()), "big.pgm");
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(b.status().message().find(
+                "big.pgm: truncated pixel data (20000 x 20000 pixels need 800000000 bytes, 0 follow)"),
+            std::string::npos)
+      << b.status().message();
+  // ASCII: each of the 400000000 pixels needs a digit and a separator (2 * n - 1 bytes); 4 follow.
+  const std::string ascii = "P2\n20000 20000\n255\n0 0\n";
+  auto a = ParsePgm(std::vector<uint8_t>(ascii.begin(), ascii.end()), "big.pgm");
+  ASSERT_FALSE(a.ok());
+  EXPECT_NE(a.status().message().find("need 799999999 bytes, 4 follow"), std::string::npos)
+      << a.status().message();
+}
+
+// Found by tests/fuzz (ros_map): strtol read "4294967297" as a long and the cast to int wrapped it to 1, and
+// "6x" was read as 6; header numbers are now whole decimal tokens in range.
+TEST(RosMapTest, HeaderNumbersMustBeWholeDecimalTokens) {
+  for (const std::string& text : {std::string("P5\n4294967297 1\n255\nA"), std::string("P5\n6x 5\n255\n"),
+                                  std::string("P5\n1 -1\n255\nA")}) {
+    auto img = ParsePgm(std::vector<uint8_t>(text.begin(), text.end()), "h.pgm");
+    ASSERT_FALSE(img.ok()) << text;
+    EXPECT_NE(img.status().message().find("h.pgm: bad size"), std::string::npos) << img.status().message();
+  }
+  const std::string maxval = "P5\n1 1\n65536\nAB";
+  auto m = ParsePgm(std::vector<uint8_t>(maxval.begin(), maxval.end()), "h.pgm");
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.status().message().find("h.pgm: bad maxval 65536"), std::string::npos);
+}
+
 // A walled corridor inside unexplored space, as map_saver writes it (254 free, 0 occupied, 205 unknown).
 // 12 x 8 pixels (rows top to bottom), 0.5 m, origin (-1, -2): a wall ring in columns 1..7, rows 1..4 around a
 // 5 x 2 corridor (columns 2..6, rows 2..3); every other pixel is 205.
