@@ -21,3 +21,8 @@ foreach(t pace_console pace-console)
   pace_forbid_dependencies(TARGET ${t} FORBID "^pace_sim|^pace::sim" "^pace_language|^pace::language"
                            REASON "pace-console is a pure supervisor client: parsing and fleet state are the server's")
 endforeach()
+foreach(t pace_fleet fleet_core_test write_queue_test)
+  pace_forbid_dependencies(TARGET ${t} FORBID "${_pace_rpc}" "${_pace_torch}" "^pace_models$|^pace::models$"
+                           "^pace_server$|^pace::server$"
+                           REASON "the fleet core is state and rules without a transport: no gRPC, protobuf or torch")
+endforeach()

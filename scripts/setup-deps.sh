@@ -12,6 +12,8 @@ PACKAGES=(
   libeigen3-dev libopencv-dev libspdlog-dev libfmt-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libsqlite3-dev libcpp-httplib-dev libssl-dev
+  # the Fleet's shared store: the Redis client library, and the server its tests start
+  libhiredis-dev redis-server
   # the TLS tests make throwaway certificates with the openssl command line
   openssl
   # learning: C++ inference and Python training (Debian's torch needs OpenBLAS to be fast)

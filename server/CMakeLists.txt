@@ -1,17 +1,33 @@
 # pace::server — the gRPC service: batching, robot connections, supervisor routing, auth, health.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PACE_SERVER_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+# The Redis fleet store's client (Debian's libhiredis-dev; scripts/setup-deps.sh installs it).
+pkg_check_modules(PACE_SERVER_HIREDIS REQUIRED IMPORTED_TARGET hiredis)
+
+# The fleet without a transport (server/README.md, "Fleet"): registry, instruction ledger and life cycle,
+# the store interface, the hub that runs effects, the streams' write queue. No gRPC, protobuf or torch
+# (cmake/layout_rules.cmake), so its tests need neither a model nor a server.
+add_library(pace_fleet
+  src/fleet_core.cpp
+  src/fleet_hub.cpp
+  src/fleet_instructions.cpp
+)
+add_library(pace::fleet ALIAS pace_fleet)
+target_include_directories(pace_fleet PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pace_fleet PUBLIC pace::core PRIVATE spdlog::spdlog)
+pace_warnings(pace_fleet)
 
 add_library(pace_server
   src/batcher.cpp
   src/config.cpp
   src/metrics.cpp
   src/server.cpp
-  # Fleet: robot streams, supervisor RPCs, instruction life cycle, SQLite store, auth, TLS
+  # Fleet over gRPC: robot streams, supervisor RPCs, the SQLite and Redis stores, auth, TLS
   src/auth.cpp
-  src/fleet_instructions.cpp
   src/fleet_service.cpp
-  src/instruction_store.cpp
+  src/note_codec.cpp
+  src/redis_fleet_store.cpp
+  src/sqlite_fleet_store.cpp
   src/tls.cpp
 )
 add_library(pace::server ALIAS pace_server)
@@ -19,8 +35,9 @@ find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 target_include_directories(pace_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pace_server
-  PUBLIC pace::core pace::proto pace::models pace::language pace::language_llm
+  PUBLIC pace::core pace::fleet pace::proto pace::models pace::language pace::language_llm
   PRIVATE gRPC::grpc++_reflection spdlog::spdlog PkgConfig::PACE_SERVER_HTTPLIB SQLite::SQLite3
+          PkgConfig::PACE_SERVER_HIREDIS
           nlohmann_json::nlohmann_json)
 pace_warnings(pace_server)
 

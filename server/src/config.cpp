@@ -21,6 +21,10 @@ Status ServerConfig::Validate() const {
   PACE_RETURN_IF_ERROR(CheckInRange("shutdown_grace_s", shutdown_grace_s, 0.0, 600.0));
   if (fleet_db_path.empty())
     return InvalidArgumentError("fleet_db_path is empty (use \":memory:\" for none)");
+  if (!fleet_redis.empty()) {
+    PACE_RETURN_IF_ERROR(ParseHostPort("fleet_redis", fleet_redis).status());
+    if (fleet_redis_prefix.empty()) return InvalidArgumentError("fleet_redis_prefix is empty");
+  }
   PACE_RETURN_IF_ERROR(CheckInRange("max_instruction_ttl_s", max_instruction_ttl_s, 0.001, 86400.0 * 7));
   PACE_RETURN_IF_ERROR(CheckInRange("max_observation_age_s", max_observation_age_s, 0.001, 3600.0));
   PACE_RETURN_IF_ERROR(CheckPositive("latency_alert_ms", latency_alert_ms));

@@ -1,10 +1,13 @@
-// fleet_service.h (server-internal) — the pace.v1.Fleet service: robot streams, supervisor RPCs.
+// fleet_service.h (server-internal) — the pace.v1.Fleet service: the gRPC layer over the fleet hub.
 //
-// One ConnectReactor per robot stream owns that stream's write queue and its latest observation; the
-// shared registry (robots, their notes, watchers) sits behind one mutex in FleetCore. Forecasts go through
-// the server's Batcher: a stream has at most one observation in the batcher and one waiting (a newer one
-// replaces the waiting one), so nothing queues without bound and no inference runs on a gRPC thread.
-// Durable state (notes, audit log, emergency stops) lives in InstructionStore (SQLite).
+// The fleet's state and rules live without gRPC in FleetCore (pace/server/fleet_core.h: registry and
+// instruction ledger, transitions that return their effects) and FleetHub (pace/server/fleet_hub.h: the
+// store, the expiry clock, running the effects). This layer only translates: one ConnectReactor per robot
+// stream (a RobotLink for the core; it owns that stream's write queue and its latest observation), one
+// WatchReactor per watcher (both queues are pace/server/write_queue.h), and the supervisor RPCs, which
+// convert messages and call the hub. Forecasts go through the server's Batcher: a stream has at most one
+// observation in the batcher and one waiting (a newer one replaces the waiting one), so nothing queues
+// without bound and no inference runs on a gRPC thread.
 //
 //   FleetDeps deps{config, [&] { return batcher_if_ready(); }, [&] { return model_version; }};
 //   auto fleet = FleetService::Create(deps);
@@ -12,7 +15,8 @@
 //   ...
 //   (*fleet)->Shutdown();   // before grpc::Server::Shutdown: ends every stream at once
 //
-// Threading: everything is thread-safe; see fleet_service.cpp for the lock order (registry, then stream).
+// Threading: everything is thread-safe. No stream is written to, and no store is called, while a fleet
+// lock is held (fleet_service.cpp has the rules).
 #pragma once
 
 #include <functional>
@@ -35,19 +39,19 @@ struct FleetDeps {
   Metrics* metrics = nullptr;
 };
 
-class FleetCore;
+struct FleetContext;
 
 class FleetService {
  public:
   static StatusOr<std::unique_ptr<FleetService>> Create(const FleetDeps& deps);
   ~FleetService();
   grpc::Service* service();
-  // Ends every robot stream (UNAVAILABLE) and watch stream, stops the expiry timer. Idempotent.
+  // Ends every robot stream (UNAVAILABLE) and watch stream, stops the expiry clock. Idempotent.
   void Shutdown();
 
  private:
   FleetService() = default;
-  std::unique_ptr<FleetCore> core_;
+  std::unique_ptr<FleetContext> context_;
   std::unique_ptr<grpc::Service> service_;
 };
 

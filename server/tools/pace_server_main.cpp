@@ -52,6 +52,10 @@ int main(int argc, char** argv) {
   app.add_option("--fleet-db", config.fleet_db_path,
                  "SQLite file for instructions and the audit log (:memory: = none)")
       ->capture_default_str();
+  app.add_option("--fleet-redis", config.fleet_redis,
+                 "Redis HOST:PORT for the fleet's notes, audit and stops instead of --fleet-db");
+  app.add_option("--fleet-redis-prefix", config.fleet_redis_prefix, "prefix of every Redis key")
+      ->capture_default_str();
   app.add_option("--max-instruction-ttl-s", config.max_instruction_ttl_s, "largest SendInstruction ttl_s")
       ->capture_default_str();
   app.add_option("--max-observation-age-s", config.max_observation_age_s, "older observations are skipped")

@@ -28,8 +28,23 @@ endif()
 
 # Fleet (server/README.md, "Fleet").
 pace_add_test(fleet_instructions_test SOURCES fleet_instructions_test.cpp LIBS pace::server)
+# The fleet core, hub and write queue without gRPC or a model; the stores (SQLite, Redis) on their own.
+pace_add_test(fleet_core_test SOURCES fleet_core_test.cpp LIBS pace::fleet)
+pace_add_test(write_queue_test SOURCES write_queue_test.cpp LIBS pace::fleet)
+# The auth table is server-internal (server/src/auth.h).
+pace_add_test(auth_test SOURCES auth_test.cpp LIBS pace::server)
+target_include_directories(auth_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+# The store tests start their own redis-server; without one they fail and say so (never skip).
+find_package(SQLite3 REQUIRED)
+find_program(PACE_REDIS_SERVER redis-server)
+if(NOT PACE_REDIS_SERVER)
+  message(WARNING "redis-server not found: the Redis store tests will fail (scripts/setup-deps.sh installs it)")
+  set(PACE_REDIS_SERVER "")
+endif()
+pace_add_test(fleet_store_test SOURCES fleet_store_test.cpp LIBS pace::server SQLite::SQLite3)
+target_compile_definitions(fleet_store_test PRIVATE PACE_REDIS_SERVER="${PACE_REDIS_SERVER}")
 if(PACE_BUILD_MODELS)
-  find_package(SQLite3 REQUIRED)
   pace_add_test(fleet_service_test SOURCES fleet_service_test.cpp LIBS pace::server pace::proto SQLite::SQLite3
                 PROPERTIES FIXTURES_REQUIRED test_model)
+  target_compile_definitions(fleet_service_test PRIVATE PACE_REDIS_SERVER="${PACE_REDIS_SERVER}")
 endif()

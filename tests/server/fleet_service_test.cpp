@@ -12,7 +12,9 @@
 #include <mutex>
 #include <thread>
 
+#include "../support/redis_server.h"
 #include "pace/proto/convert.h"
+#include "pace/server/redis_fleet_store.h"
 #include "pace/server/server.h"
 #include "pace/v1/fleet.grpc.pb.h"
 
@@ -485,6 +487,80 @@ TEST(FleetServiceTest, RobotViewRefusesUnknownRobotsAndNonSupervisors) {
   EXPECT_EQ(View(server->port(), "sup", "", &view).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(View(server->port(), "t1", "r1", &view).error_code(), grpc::StatusCode::PERMISSION_DENIED);
   EXPECT_EQ(View(server->port(), "wrong", "r1", &view).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+}
+
+// --- The Redis store (--fleet-redis): the same service with its state outside the process.
+
+TEST(FleetServiceTest, WithRedisAcceptedInstructionsSurviveAServerRestartAndARedisKill) {
+  Env env;
+  testing::RedisServer redis(PACE_REDIS_SERVER, env.dir);
+  ASSERT_EQ(redis.Start(), "");
+  env.config.fleet_redis = redis.address();
+  {
+    auto server = StartReady(env.config);
+    ASSERT_TRUE(server);
+    v1::SendInstructionResponse resp;
+    ASSERT_TRUE(Send(server->port(), "sup", {"r2"}, "easy left in 20 m", "survives", &resp).ok());
+    ASSERT_EQ(resp.results(0).state(), v1::DELIVERY_STATE_ACCEPTED);
+    server->Shutdown();
+  }
+  redis.Kill();  // SIGKILL: only the append-only file keeps the note
+  ASSERT_EQ(redis.Start(), "");
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  TestRobot r2(server->port(), "r2", "t2");
+  auto got = r2.WaitFor(HasInstruction("survives"));
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->instructions().instructions(0).instruction().severity(), 5);  // easy = 5
+  // The audit log is in Redis: the send, written by the first server.
+  RedisStoreConfig rc;
+  rc.address = redis.address();
+  auto store = OpenRedisFleetStore(rc);
+  ASSERT_TRUE(store.ok()) << store.status().ToString();
+  auto audit = (*store)->ReadAudit();
+  ASSERT_TRUE(audit.ok());
+  int sends = 0;
+  for (const AuditEntry& e : *audit) {
+    sends += e.action == "send" && e.instruction_id == "survives" && e.outcome == "DELIVERY_STATE_ACCEPTED";
+  }
+  EXPECT_EQ(sends, 1);
+}
+
+TEST(FleetServiceTest, WithRedisDownInstructionsAreRejectedAndEmergencyStopsStillReachTheRobots) {
+  Env env;
+  testing::RedisServer redis(PACE_REDIS_SERVER, env.dir);
+  ASSERT_EQ(redis.Start(), "");
+  env.config.fleet_redis = redis.address();
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  TestRobot r1(server->port(), "r1", "t1");
+  ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+  redis.Kill();
+  // Not stored = not accepted, and the supervisor is told why, naming the store.
+  v1::SendInstructionResponse resp;
+  ASSERT_TRUE(Send(server->port(), "sup", {"r1"}, "left in 3 m", "", &resp).ok());
+  ASSERT_EQ(resp.results_size(), 1);
+  EXPECT_EQ(resp.results(0).state(), v1::DELIVERY_STATE_REJECTED);
+  EXPECT_NE(resp.results(0).message().find(redis.address()), std::string::npos) << resp.results(0).message();
+  // An emergency stop that cannot be recorded still reaches the robot, and the answer says what failed.
+  auto stub = Stub(server->port());
+  grpc::ClientContext ctx;
+  ctx.AddMetadata("authorization", "Bearer sup");
+  v1::EmergencyStopRequest req;
+  req.set_engage(true);
+  req.add_robot_ids("r1");
+  req.set_reason("store down");
+  v1::EmergencyStopResponse stop;
+  ASSERT_TRUE(stub->EmergencyStop(&ctx, req, &stop).ok());
+  ASSERT_EQ(stop.robot_ids_size(), 1);
+  ASSERT_TRUE(r1.WaitFor(
+      [](const v1::FleetMessage& m) { return m.has_emergency_stop() && m.emergency_stop().engaged(); }));
+  auto error = ctx.GetServerTrailingMetadata().find("pace-store-error");
+  ASSERT_NE(error, ctx.GetServerTrailingMetadata().end());
+  EXPECT_NE(std::string(error->second.data(), error->second.size()).find("not recorded"), std::string::npos);
+  // The other robots' streams and the server go on: r1 still gets forecasts.
+  ASSERT_TRUE(r1.Write(Observation(1, 0.0)));
+  ASSERT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) { return m.has_forecast(); }));
 }
 
 }  // namespace

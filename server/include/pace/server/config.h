@@ -53,6 +53,11 @@ struct ServerConfig {
   std::string tls_cert_file;             // PEM server certificate; empty = plaintext
   std::string tls_key_file;              // PEM private key of tls_cert_file
   std::string tls_client_ca_file;        // PEM CA: when set, clients must present a certificate it signed
+  // HOST:PORT of a Redis server that keeps the fleet's notes, audit log and stops instead of
+  // fleet_db_path; empty = SQLite. One pace-server per prefix for now (server/README.md, "Several replicas").
+  std::string fleet_redis;
+  // Every Redis key of this fleet starts with it.
+  std::string fleet_redis_prefix = "pace:";
 
   // The Language service's optional language-model backend (pace/language/llm_interpreter.h): off by
   // default, then the deterministic parser alone answers ParseInstruction. Fleet.SendInstruction always

@@ -6,7 +6,7 @@
 // distance the robot has driven since (`travelled_m`, summed from positive increments of the robot's
 // reported odometry_m, so a robot whose odometry restarts at 0 is not credited with negative travel), and
 // from it each instruction's remaining distance `distance_at_issue - travelled_m` and its bin. This happens
-// in FleetService on every accepted observation (server/src/fleet_service.cpp, OnObservation).
+// in the fleet core on every accepted observation (pace/server/fleet_core.h, FleetCore::Observe).
 //
 // An instruction is passed once its remaining distance is below -kPassedMarginM (the robot is past the start
 // of the turn by a margin: a turn is taken while remaining is around 0). A note is RETIRED when all its
@@ -39,6 +39,7 @@ enum class NoteState : int {
   kRejected = 4,
   kExpired = 5,
   kRetired = 6,
+  kUnknownRobot = 7,  // a SendInstruction result only: no such robot; never a stored note's state
 };
 bool IsActive(NoteState s);  // accepted, delivered or acknowledged
 
@@ -51,6 +52,9 @@ struct TrackedNote {
   int64_t expires_unix_ns = 0;
   double travelled_m = 0.0;  // driven since issue
   NoteState state = NoteState::kAccepted;
+  // Bumped on every change the fleet core makes; a store keeps the highest revision it was given, so writes
+  // made outside the registry lock may arrive in any order (pace/server/fleet_store.h).
+  uint64_t revision = 0;
 };
 
 // Distance an instruction refers to at issue: distance_m, else the bin's representative distance.

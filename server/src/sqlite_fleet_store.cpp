@@ -1,9 +1,10 @@
-#include "instruction_store.h"
+#include "pace/server/sqlite_fleet_store.h"
 
 #include <sqlite3.h>
 
-#include "pace/proto/convert.h"
-#include "pace/v1/fleet.pb.h"
+#include <mutex>
+
+#include "note_codec.h"
 
 namespace pace::server {
 namespace {
@@ -43,20 +44,9 @@ class Stmt {
   int rc_ = SQLITE_ERROR;
 };
 
-std::string EncodeInstructions(const std::vector<Instruction>& ins) {
-  v1::InstructionList list;
-  for (const Instruction& in : ins) proto::InstructionToProto(in, list.add_instructions());
-  return list.SerializeAsString();
-}
-
-StatusOr<std::vector<Instruction>> DecodeInstructions(const std::string& bytes) {
-  v1::InstructionList list;
-  if (!list.ParseFromString(bytes)) return DataLossError("fleet database: corrupt instructions");
-  return proto::InstructionsFromProto(list.instructions(), /*require_complete=*/false);
-}
-
 constexpr const char* kNoteColumns =
-    "instruction_id, robot_id, issued_by, instructions, issued_unix_ns, expires_unix_ns, travelled_m, state";
+    "instruction_id, robot_id, issued_by, instructions, issued_unix_ns, expires_unix_ns, travelled_m, state,"
+    " revision";
 
 StatusOr<TrackedNote> ReadNote(Stmt& q) {
   TrackedNote n;
@@ -69,12 +59,35 @@ StatusOr<TrackedNote> ReadNote(Stmt& q) {
   n.expires_unix_ns = sqlite3_column_int64(q.get(), 5);
   n.travelled_m = sqlite3_column_double(q.get(), 6);
   n.state = static_cast<NoteState>(sqlite3_column_int(q.get(), 7));
+  n.revision = static_cast<uint64_t>(sqlite3_column_int64(q.get(), 8));
   return n;
 }
 
+class SqliteFleetStore final : public FleetStore {
+ public:
+  explicit SqliteFleetStore(sqlite3* db) : db_(db) {}
+  ~SqliteFleetStore() override { sqlite3_close(db_); }
+
+  Status Init();
+  Status SaveNote(const TrackedNote& note) override;
+  StatusOr<std::optional<TrackedNote>> LoadNote(const std::string& instruction_id,
+                                                const std::string& robot_id) override;
+  StatusOr<std::vector<TrackedNote>> LoadActiveNotes() override;
+  Status Audit(const AuditEntry& entry) override;
+  StatusOr<std::vector<AuditEntry>> ReadAudit() override;
+  Status SaveEstop(const std::string& robot_id, const EstopRecord& estop) override;
+  StatusOr<std::map<std::string, EstopRecord>> LoadEstops() override;
+
+ private:
+  Status Exec(const std::string& sql);
+  StatusOr<bool> HasColumn(const std::string& table, const std::string& column);
+  std::mutex mu_;
+  sqlite3* db_;
+};
+
 }  // namespace
 
-StatusOr<std::unique_ptr<InstructionStore>> InstructionStore::Open(const std::string& path) {
+StatusOr<std::unique_ptr<FleetStore>> OpenSqliteFleetStore(const std::string& path) {
   sqlite3* db = nullptr;
   if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
                       nullptr) != SQLITE_OK) {
@@ -83,25 +96,48 @@ StatusOr<std::unique_ptr<InstructionStore>> InstructionStore::Open(const std::st
     sqlite3_close(db);
     return s;
   }
-  std::unique_ptr<InstructionStore> store(new InstructionStore(db));
-  sqlite3_busy_timeout(db, 5000);
+  auto store = std::make_unique<SqliteFleetStore>(db);
+  PACE_RETURN_IF_ERROR(store->Init().WithPrefix("fleet_db_path \"" + path + "\""));
+  return std::unique_ptr<FleetStore>(std::move(store));
+}
+
+namespace {
+
+Status SqliteFleetStore::Init() {
+  sqlite3_busy_timeout(db_, 5000);
   // WAL keeps a writer from blocking readers; synchronous=NORMAL is durable across process crashes in WAL
   // mode (an OS crash may lose the last transactions), enough for a fleet of robots at 5 Hz.
-  PACE_RETURN_IF_ERROR(store->Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;"));
-  PACE_RETURN_IF_ERROR(store->Exec(
+  PACE_RETURN_IF_ERROR(Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;"));
+  PACE_RETURN_IF_ERROR(Exec(
       "CREATE TABLE IF NOT EXISTS notes (instruction_id TEXT NOT NULL, robot_id TEXT NOT NULL, issued_by "
       "TEXT,"
       " instructions BLOB NOT NULL, issued_unix_ns INTEGER, expires_unix_ns INTEGER, travelled_m REAL,"
-      " state INTEGER, PRIMARY KEY (instruction_id, robot_id));"
+      " state INTEGER, revision INTEGER NOT NULL DEFAULT 0, PRIMARY KEY (instruction_id, robot_id));"
       "CREATE TABLE IF NOT EXISTS audit (seq INTEGER PRIMARY KEY AUTOINCREMENT, stamp_unix_ns INTEGER,"
       " actor TEXT, action TEXT, instruction_id TEXT, robot_id TEXT, outcome TEXT, detail TEXT);"
-      "CREATE TABLE IF NOT EXISTS estop (robot_id TEXT PRIMARY KEY, engaged INTEGER, reason TEXT);"));
-  return store;
+      "CREATE TABLE IF NOT EXISTS estop (robot_id TEXT PRIMARY KEY, engaged INTEGER, reason TEXT,"
+      " revision INTEGER NOT NULL DEFAULT 0);"));
+  // Databases from before revisions: add the column (existing rows get revision 0).
+  for (const char* table : {"notes", "estop"}) {
+    PACE_ASSIGN_OR_RETURN(bool has, HasColumn(table, "revision"));
+    if (!has) {
+      PACE_RETURN_IF_ERROR(
+          Exec(std::string("ALTER TABLE ") + table + " ADD COLUMN revision INTEGER NOT NULL DEFAULT 0;"));
+    }
+  }
+  return Status::Ok();
 }
 
-InstructionStore::~InstructionStore() { sqlite3_close(db_); }
+StatusOr<bool> SqliteFleetStore::HasColumn(const std::string& table, const std::string& column) {
+  Stmt q(db_, ("PRAGMA table_info(" + table + ")").c_str());
+  if (!q.ok()) return SqlError(db_, "prepare");
+  while (sqlite3_step(q.get()) == SQLITE_ROW) {
+    if (q.ColText(1) == column) return true;
+  }
+  return false;
+}
 
-Status InstructionStore::Exec(const std::string& sql) {
+Status SqliteFleetStore::Exec(const std::string& sql) {
   char* err = nullptr;
   if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
     Status s(StatusCode::kInternal, std::string("fleet database: ") + (err ? err : "error"));
@@ -111,11 +147,17 @@ Status InstructionStore::Exec(const std::string& sql) {
   return Status::Ok();
 }
 
-Status InstructionStore::SaveNote(const TrackedNote& n) {
+Status SqliteFleetStore::SaveNote(const TrackedNote& n) {
   std::lock_guard<std::mutex> lock(mu_);
+  // Kept only when not older than the stored row: writes made outside the registry lock may arrive in
+  // either order (fleet_store.h).
   Stmt q(db_,
-         "INSERT OR REPLACE INTO notes (instruction_id, robot_id, issued_by, instructions, issued_unix_ns,"
-         " expires_unix_ns, travelled_m, state) VALUES (?, ?, ?, ?, ?, ?, ?, ?)");
+         "INSERT INTO notes (instruction_id, robot_id, issued_by, instructions, issued_unix_ns,"
+         " expires_unix_ns, travelled_m, state, revision) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)"
+         " ON CONFLICT (instruction_id, robot_id) DO UPDATE SET issued_by = excluded.issued_by,"
+         " instructions = excluded.instructions, issued_unix_ns = excluded.issued_unix_ns,"
+         " expires_unix_ns = excluded.expires_unix_ns, travelled_m = excluded.travelled_m,"
+         " state = excluded.state, revision = excluded.revision WHERE excluded.revision >= notes.revision");
   if (!q.ok()) return SqlError(db_, "prepare");
   q.Text(1, n.instruction_id);
   q.Text(2, n.robot_id);
@@ -125,11 +167,12 @@ Status InstructionStore::SaveNote(const TrackedNote& n) {
   q.Int(6, n.expires_unix_ns);
   q.Real(7, n.travelled_m);
   q.Int(8, static_cast<int>(n.state));
+  q.Int(9, static_cast<int64_t>(n.revision));
   if (sqlite3_step(q.get()) != SQLITE_DONE) return SqlError(db_, "save note");
   return Status::Ok();
 }
 
-StatusOr<std::optional<TrackedNote>> InstructionStore::LoadNote(const std::string& id,
+StatusOr<std::optional<TrackedNote>> SqliteFleetStore::LoadNote(const std::string& id,
                                                                 const std::string& robot) {
   std::lock_guard<std::mutex> lock(mu_);
   Stmt q(db_,
@@ -143,7 +186,7 @@ StatusOr<std::optional<TrackedNote>> InstructionStore::LoadNote(const std::strin
   return std::optional<TrackedNote>(std::move(n));
 }
 
-StatusOr<std::vector<TrackedNote>> InstructionStore::LoadActiveNotes() {
+StatusOr<std::vector<TrackedNote>> SqliteFleetStore::LoadActiveNotes() {
   std::lock_guard<std::mutex> lock(mu_);
   Stmt q(db_, (std::string("SELECT ") + kNoteColumns +
                " FROM notes WHERE state IN (1, 2, 3) ORDER BY issued_unix_ns")
@@ -157,7 +200,7 @@ StatusOr<std::vector<TrackedNote>> InstructionStore::LoadActiveNotes() {
   return out;
 }
 
-Status InstructionStore::Audit(const AuditEntry& e) {
+Status SqliteFleetStore::Audit(const AuditEntry& e) {
   std::lock_guard<std::mutex> lock(mu_);
   Stmt q(db_,
          "INSERT INTO audit (stamp_unix_ns, actor, action, instruction_id, robot_id, outcome, detail)"
@@ -174,7 +217,7 @@ Status InstructionStore::Audit(const AuditEntry& e) {
   return Status::Ok();
 }
 
-StatusOr<std::vector<AuditEntry>> InstructionStore::ReadAudit() {
+StatusOr<std::vector<AuditEntry>> SqliteFleetStore::ReadAudit() {
   std::lock_guard<std::mutex> lock(mu_);
   Stmt q(db_,
          "SELECT stamp_unix_ns, actor, action, instruction_id, robot_id, outcome, detail FROM audit ORDER BY "
@@ -195,26 +238,32 @@ StatusOr<std::vector<AuditEntry>> InstructionStore::ReadAudit() {
   return out;
 }
 
-Status InstructionStore::SaveEstop(const std::string& robot_id, const EstopRecord& estop) {
+Status SqliteFleetStore::SaveEstop(const std::string& robot_id, const EstopRecord& estop) {
   std::lock_guard<std::mutex> lock(mu_);
-  Stmt q(db_, "INSERT OR REPLACE INTO estop (robot_id, engaged, reason) VALUES (?, ?, ?)");
+  Stmt q(db_,
+         "INSERT INTO estop (robot_id, engaged, reason, revision) VALUES (?, ?, ?, ?)"
+         " ON CONFLICT (robot_id) DO UPDATE SET engaged = excluded.engaged, reason = excluded.reason,"
+         " revision = excluded.revision WHERE excluded.revision >= estop.revision");
   if (!q.ok()) return SqlError(db_, "prepare");
   q.Text(1, robot_id);
   q.Int(2, estop.engaged ? 1 : 0);
   q.Text(3, estop.reason);
+  q.Int(4, static_cast<int64_t>(estop.revision));
   if (sqlite3_step(q.get()) != SQLITE_DONE) return SqlError(db_, "save estop");
   return Status::Ok();
 }
 
-StatusOr<std::map<std::string, EstopRecord>> InstructionStore::LoadEstops() {
+StatusOr<std::map<std::string, EstopRecord>> SqliteFleetStore::LoadEstops() {
   std::lock_guard<std::mutex> lock(mu_);
-  Stmt q(db_, "SELECT robot_id, engaged, reason FROM estop");
+  Stmt q(db_, "SELECT robot_id, engaged, reason, revision FROM estop");
   if (!q.ok()) return SqlError(db_, "prepare");
   std::map<std::string, EstopRecord> out;
   while (sqlite3_step(q.get()) == SQLITE_ROW) {
-    out[q.ColText(0)] = EstopRecord{sqlite3_column_int(q.get(), 1) != 0, q.ColText(2)};
+    out[q.ColText(0)] = EstopRecord{sqlite3_column_int(q.get(), 1) != 0, q.ColText(2),
+                                    static_cast<uint64_t>(sqlite3_column_int64(q.get(), 3))};
   }
   return out;
 }
 
+}  // namespace
 }  // namespace pace::server

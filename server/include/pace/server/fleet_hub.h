@@ -1,0 +1,150 @@
+// pace/server/fleet_hub.h — the fleet core (fleet_core.h) with its store, its watchers and its clock:
+// everything the Fleet service does except speaking gRPC.
+//
+// FleetHub owns a FleetCore and a FleetStore and makes the effects the core returns (Run): emergency stops
+// and closes on robot links first, then the store writes are queued, then the events go to the
+// FleetEventSink (the watchers), then the other calls on robot links. The queued writes are made by one
+// writer thread, so no gRPC thread waits for the store (a hanging Redis holds only that thread); it keeps
+// the newest revision of each note and stop (the store would ignore older ones) and every audit row (up to
+// kMaxPendingAudit waiting; beyond that the oldest are dropped and counted in the log). The two writes a
+// supervisor waits for are made on the caller's thread: the note SendInstruction accepts (before it
+// answers, before the robot hears of it) and the stop EmergencyStop records (after the robots have it). It
+// runs the expiry clock (every 100 ms) and the two supervisor operations that need the store in the middle of
+// a transition (Send, EmergencyStop). The gRPC layer (fleet_service.cpp) converts messages and calls these.
+//
+//   auto hub = FleetHub::Create(options, auth.robot_ids(), *OpenSqliteFleetStore(path), &watchers);
+//   StatusOr<NoteOutcome> sent = (*hub)->Send(request);
+//   (*hub)->Run((*hub)->core().Acknowledged("rover-1", "n-1", UnixNowNs()));
+//   (*hub)->Shutdown();                              // stops the clock, closes every robot link
+//
+// Store failures, one policy: a failed write is logged and reported, never retried in the background.
+// SendInstruction reports the robot REJECTED with the store's message (not stored = not accepted, and a
+// caller-chosen id the store cannot look up is not accepted either);
+// EmergencyStop has already reached every connected robot when it reports the failure (EstopOutcome).
+// A failed write of a later state (delivered, acknowledged, retired, expired) or of the audit log is
+// logged; the in-memory state goes on.
+//
+// Threading: every method is thread-safe; Run may be called from any thread holding no fleet lock.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "pace/core/instruction.h"
+#include "pace/core/status.h"
+#include "pace/server/fleet_core.h"
+#include "pace/server/fleet_store.h"
+
+namespace pace::server {
+
+// Where fleet events go (every watcher of this process, or a channel shared by several replicas).
+class FleetEventSink {
+ public:
+  virtual ~FleetEventSink() = default;
+  virtual void Publish(const FleetEvent& event) = 0;
+};
+
+struct FleetHubOptions {
+  FleetCoreOptions core;
+  double max_instruction_ttl_s = 600.0;  // SendInstruction ttl_s above this is refused
+  int expiry_period_ms = 100;            // how often ttls are checked (a note expires at most this late)
+};
+
+// One SendInstruction, already parsed.
+struct NoteRequest {
+  std::string instruction_id;  // empty = the hub assigns one
+  bool all_robots = false;
+  std::vector<std::string> robot_ids;
+  std::vector<Instruction> instructions;  // as parsed, at least one
+  double ttl_s = 0.0;
+  std::string what;  // for the audit log: the text in quotes, or "symbolic"
+};
+
+struct NoteOutcome {
+  std::string instruction_id;
+  std::vector<NoteResult> results;  // one per robot addressed, in order (`reserved` cleared)
+};
+
+struct EstopOutcome {
+  std::vector<std::string> robot_ids;  // robots whose stop state was set
+  Status stored;                       // the store's error when the stop could not be recorded
+};
+
+class FleetHub {
+ public:
+  // Restores the store's active notes and stops into the core.
+  static StatusOr<std::unique_ptr<FleetHub>> Create(const FleetHubOptions& options,
+                                                    const std::vector<std::string>& configured_robots,
+                                                    std::unique_ptr<FleetStore> store,
+                                                    FleetEventSink* events);
+  ~FleetHub();
+
+  FleetCore& core() { return core_; }
+  FleetStore& store() { return *store_; }
+
+  static constexpr size_t kMaxPendingAudit = 100000;
+
+  // Makes `fx`: stops and closes on links, queues the store writes, events, the other link calls.
+  void Run(FleetEffects fx);
+  // Waits until every write queued so far has been made (tests; shutdown).
+  void Flush();
+
+  // INVALID_ARGUMENT naming max_instruction_ttl_s unless 0 < ttl_s <= it.
+  Status CheckTtl(double ttl_s) const;
+  // INVALID_ARGUMENT for a bad ttl or no robot addressed. Per robot: ACCEPTED (stored and on its way),
+  // REJECTED (too many pending, or the store failed: its message), UNKNOWN_ROBOT, or the state of an
+  // earlier note with the same id.
+  StatusOr<NoteOutcome> Send(const NoteRequest& request);
+  // INVALID_ARGUMENT when no robot is addressed.
+  StatusOr<EstopOutcome> EmergencyStop(bool engage, const std::string& reason, bool all_robots,
+                                       const std::vector<std::string>& robot_ids);
+
+  void StartExpiryClock();
+  // Stops the clock, closes every robot link (UNAVAILABLE) and writes what is queued; writes after it are
+  // made on the caller's thread. Idempotent.
+  void Shutdown();
+
+ private:
+  FleetHub(const FleetHubOptions& options, const std::vector<std::string>& configured,
+           std::unique_ptr<FleetStore> store, FleetEventSink* events);
+  void StopClock();
+  void Write(std::vector<TrackedNote> notes, std::vector<std::pair<std::string, EstopRecord>> estops,
+             std::vector<AuditEntry> audit);
+  void WriteNow(const std::vector<TrackedNote>& notes,
+                const std::vector<std::pair<std::string, EstopRecord>>& estops,
+                const std::vector<AuditEntry>& audit);  // logs failures
+  void WriterLoop();
+  bool PendingLocked() const;
+  void StopWriter();
+
+  const FleetHubOptions options_;
+  FleetCore core_;
+  std::unique_ptr<FleetStore> store_;
+  FleetEventSink* const events_;
+  std::atomic<uint64_t> next_id_{1};
+  std::mutex clock_mu_;
+  std::condition_variable clock_cv_;
+  bool stop_clock_ = false;
+  std::thread clock_;
+
+  std::mutex write_mu_;
+  std::condition_variable write_cv_;                                          // something to write, or stop
+  std::condition_variable idle_cv_;                                           // the writer is idle
+  std::map<std::pair<std::string, std::string>, TrackedNote> pending_notes_;  // (id, robot): newest
+  std::map<std::string, EstopRecord> pending_estops_;                         // robot: newest
+  std::deque<AuditEntry> pending_audit_;
+  size_t dropped_audit_ = 0;
+  bool writing_ = false;
+  bool stop_writer_ = false;
+  std::thread writer_;  // last: started in the constructor, after everything it uses
+};
+
+}  // namespace pace::server

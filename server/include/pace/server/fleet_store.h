@@ -1,0 +1,64 @@
+// pace/server/fleet_store.h — where the Fleet service keeps what must outlive a process: the ledger of
+// accepted notes and their states, the append-only audit log, latched emergency stops.
+//
+// The fleet core (pace/server/fleet_core.h) never calls a store: its transitions return the writes to make
+// (FleetEffects) and FleetHub makes them after the registry lock is released. Writes for one note can
+// therefore reach the store from two threads in either order; each note and each stop carries a revision
+// that only grows, and a store keeps a record only when its revision is at least the stored one, so the
+// stored state is the latest whatever the order of arrival.
+//
+// Implementations: the embedded SQLite store (pace/server/sqlite_fleet_store.h), the default. A store
+// shared by several replicas (Redis) implements the same interface (server/README.md, "Several replicas").
+//
+//   std::unique_ptr<FleetStore> store = *OpenSqliteFleetStore("pace-fleet.db");
+//   PACE_RETURN_IF_ERROR(store->SaveNote(note));
+//   StatusOr<std::vector<TrackedNote>> active = store->LoadActiveNotes();
+//
+// Threading: implementations are thread-safe.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pace/core/status.h"
+#include "pace/server/fleet_instructions.h"
+
+namespace pace::server {
+
+struct AuditEntry {
+  int64_t stamp_unix_ns = 0;
+  std::string actor;   // "supervisor", a robot id, "server"
+  std::string action;  // "send", "deliver", "ack", "expire", "retire", "estop", "estop-clear"
+  std::string instruction_id;
+  std::string robot_id;
+  std::string outcome;  // a DeliveryState name or "ok"
+  std::string detail;
+};
+
+struct EstopRecord {
+  bool engaged = false;
+  std::string reason;
+  uint64_t revision = 0;  // bumped on every change; see the header comment
+};
+
+class FleetStore {
+ public:
+  virtual ~FleetStore() = default;
+
+  // Insert, or replace the stored note when note.revision >= the stored revision (else a no-op).
+  virtual Status SaveNote(const TrackedNote& note) = 0;
+  virtual StatusOr<std::optional<TrackedNote>> LoadNote(const std::string& instruction_id,
+                                                        const std::string& robot_id) = 0;
+  // Notes in an active state (accepted, delivered, acknowledged), oldest issue first.
+  virtual StatusOr<std::vector<TrackedNote>> LoadActiveNotes() = 0;
+  virtual Status Audit(const AuditEntry& entry) = 0;
+  virtual StatusOr<std::vector<AuditEntry>> ReadAudit() = 0;  // in the order written
+  // Insert, or replace when estop.revision >= the stored revision (else a no-op).
+  virtual Status SaveEstop(const std::string& robot_id, const EstopRecord& estop) = 0;
+  virtual StatusOr<std::map<std::string, EstopRecord>> LoadEstops() = 0;
+};
+
+}  // namespace pace::server

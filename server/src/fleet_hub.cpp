@@ -1,0 +1,273 @@
+#include "pace/server/fleet_hub.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+
+#include "pace/core/clock.h"
+
+namespace pace::server {
+namespace {
+
+void Call(LinkCall& c) {
+  switch (c.kind) {
+    case LinkCall::Kind::kWelcome:
+      c.link->SendWelcome();
+      return;
+    case LinkCall::Kind::kInstructions:
+      c.link->SendInstructions(c.instructions, std::move(c.note_ids));
+      return;
+    case LinkCall::Kind::kEmergencyStop:
+      c.link->SendEmergencyStop(c.estop);
+      return;
+    case LinkCall::Kind::kClose:
+      c.link->Close(c.close.code(), c.close.message());
+      return;
+  }
+}
+
+}  // namespace
+
+FleetHub::FleetHub(const FleetHubOptions& options, const std::vector<std::string>& configured,
+                   std::unique_ptr<FleetStore> store, FleetEventSink* events)
+    : options_(options), core_(options.core, configured), store_(std::move(store)), events_(events) {
+  writer_ = std::thread([this] { WriterLoop(); });
+}
+
+StatusOr<std::unique_ptr<FleetHub>> FleetHub::Create(const FleetHubOptions& options,
+                                                     const std::vector<std::string>& configured,
+                                                     std::unique_ptr<FleetStore> store,
+                                                     FleetEventSink* events) {
+  if (store == nullptr) return InvalidArgumentError("fleet hub: no store");
+  PACE_ASSIGN_OR_RETURN(std::vector<TrackedNote> notes, store->LoadActiveNotes());
+  PACE_ASSIGN_OR_RETURN(auto stops, store->LoadEstops());
+  std::unique_ptr<FleetHub> hub(new FleetHub(options, configured, std::move(store), events));
+  const size_t resumed = hub->core_.Restore(std::move(notes), stops);
+  if (resumed > 0) spdlog::info("fleet: resumed {} pending instruction(s) from the store", resumed);
+  return hub;
+}
+
+FleetHub::~FleetHub() {
+  StopClock();
+  StopWriter();
+}
+
+void FleetHub::Run(FleetEffects fx) {
+  // Stops and closes first: a stop must not wait for anything.
+  for (LinkCall& c : fx.calls) {
+    if (c.kind == LinkCall::Kind::kEmergencyStop || c.kind == LinkCall::Kind::kClose) Call(c);
+  }
+  Write(std::move(fx.notes), std::move(fx.estops), std::move(fx.audit));
+  if (events_ != nullptr) {
+    for (const FleetEvent& e : fx.events) events_->Publish(e);
+  }
+  for (LinkCall& c : fx.calls) {
+    if (c.kind != LinkCall::Kind::kEmergencyStop && c.kind != LinkCall::Kind::kClose) Call(c);
+  }
+  // fx.released goes here, after every call.
+}
+
+void FleetHub::Write(std::vector<TrackedNote> notes, std::vector<std::pair<std::string, EstopRecord>> estops,
+                     std::vector<AuditEntry> audit) {
+  if (notes.empty() && estops.empty() && audit.empty()) return;
+  std::unique_lock<std::mutex> lock(write_mu_);
+  if (stop_writer_) {  // after Shutdown: write here
+    lock.unlock();
+    WriteNow(notes, estops, audit);
+    return;
+  }
+  for (TrackedNote& n : notes) {
+    // Only the newest revision of a note needs writing (the store would ignore the older ones).
+    auto key = std::make_pair(n.instruction_id, n.robot_id);
+    auto it = pending_notes_.find(key);
+    if (it == pending_notes_.end() || n.revision >= it->second.revision) pending_notes_[key] = std::move(n);
+  }
+  for (auto& [robot, stop] : estops) {
+    auto it = pending_estops_.find(robot);
+    if (it == pending_estops_.end() || stop.revision >= it->second.revision) pending_estops_[robot] = stop;
+  }
+  for (AuditEntry& e : audit) {
+    if (pending_audit_.size() >= kMaxPendingAudit) {
+      pending_audit_.pop_front();
+      if (dropped_audit_++ % 1000 == 0) {
+        spdlog::error("fleet: the store is not keeping up; {} audit rows dropped so far", dropped_audit_);
+      }
+    }
+    pending_audit_.push_back(std::move(e));
+  }
+  write_cv_.notify_one();
+}
+
+void FleetHub::WriteNow(const std::vector<TrackedNote>& notes,
+                        const std::vector<std::pair<std::string, EstopRecord>>& estops,
+                        const std::vector<AuditEntry>& audit) {
+  const auto failed = [](const Status& s, const char* what) {
+    if (!s.ok()) spdlog::error("fleet: {}: {}", what, s.ToString());
+  };
+  for (const TrackedNote& n : notes) failed(store_->SaveNote(n), "note write failed");
+  for (const auto& [robot, stop] : estops)
+    failed(store_->SaveEstop(robot, stop), "emergency stop write failed");
+  for (const AuditEntry& e : audit) failed(store_->Audit(e), "audit log write failed");
+}
+
+void FleetHub::WriterLoop() {
+  std::unique_lock<std::mutex> lock(write_mu_);
+  for (;;) {
+    write_cv_.wait(lock, [&] { return stop_writer_ || PendingLocked(); });
+    if (!PendingLocked()) break;  // stopping, and everything is written
+    std::vector<TrackedNote> notes;
+    for (auto& [key, n] : pending_notes_) notes.push_back(std::move(n));
+    std::vector<std::pair<std::string, EstopRecord>> estops(pending_estops_.begin(), pending_estops_.end());
+    std::vector<AuditEntry> audit(std::make_move_iterator(pending_audit_.begin()),
+                                  std::make_move_iterator(pending_audit_.end()));
+    pending_notes_.clear();
+    pending_estops_.clear();
+    pending_audit_.clear();
+    writing_ = true;
+    lock.unlock();
+    WriteNow(notes, estops, audit);
+    lock.lock();
+    writing_ = false;
+    idle_cv_.notify_all();
+  }
+  writing_ = false;
+  idle_cv_.notify_all();
+}
+
+bool FleetHub::PendingLocked() const {
+  return !pending_notes_.empty() || !pending_estops_.empty() || !pending_audit_.empty();
+}
+
+void FleetHub::Flush() {
+  std::unique_lock<std::mutex> lock(write_mu_);
+  idle_cv_.wait(lock, [&] { return !writing_ && !PendingLocked(); });
+}
+
+void FleetHub::StopWriter() {
+  {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    stop_writer_ = true;
+  }
+  write_cv_.notify_all();
+  if (writer_.joinable()) writer_.join();
+}
+
+Status FleetHub::CheckTtl(double ttl_s) const {
+  if (!(ttl_s > 0.0) || ttl_s > options_.max_instruction_ttl_s) {
+    return InvalidArgumentError("ttl_s must be > 0 and at most " +
+                                std::to_string(options_.max_instruction_ttl_s) +
+                                " (max_instruction_ttl_s); got " + std::to_string(ttl_s));
+  }
+  return Status::Ok();
+}
+
+StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
+  PACE_RETURN_IF_ERROR(CheckTtl(req.ttl_s));
+  if (req.instructions.empty()) return InvalidArgumentError("no instructions");
+  const std::vector<std::string> targets = core_.Targets(req.all_robots, req.robot_ids);
+  if (targets.empty()) return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
+  const int64_t now = UnixNowNs();
+  NoteOutcome out;
+  out.instruction_id = req.instruction_id.empty()
+                           ? "i-" + std::to_string(now) + "-" + std::to_string(next_id_.fetch_add(1))
+                           : req.instruction_id;
+  // Idempotence across restarts: the store knows every id ever used, active or not (read before the lock).
+  // A robot whose lookup fails is REJECTED with the store's message, as when the write fails.
+  std::map<std::string, NoteState> stored;
+  std::map<std::string, Status> unreadable;
+  std::vector<std::string> reservable;
+  for (const std::string& robot : targets) {
+    if (!req.instruction_id.empty()) {
+      StatusOr<std::optional<TrackedNote>> old = store_->LoadNote(out.instruction_id, robot);
+      if (!old.ok()) {
+        unreadable[robot] = old.status();
+        continue;
+      }
+      if (old->has_value()) stored[robot] = (*old)->state;
+    }
+    reservable.push_back(robot);
+  }
+  FleetEffects fx;
+  std::vector<NoteResult> reserved =
+      core_.Reserve(out.instruction_id, reservable, req.instructions, now,
+                    static_cast<int64_t>(req.ttl_s * 1e9), stored, req.what, &fx);
+  for (const std::string& robot : targets) {  // the results in the order addressed
+    auto bad = unreadable.find(robot);
+    if (bad == unreadable.end()) {
+      out.results.push_back(std::move(reserved.front()));
+      reserved.erase(reserved.begin());
+      continue;
+    }
+    spdlog::error("fleet: note {} for {} not accepted: {}", out.instruction_id, robot,
+                  bad->second.ToString());
+    NoteResult r;
+    r.robot_id = robot;
+    r.state = NoteState::kRejected;
+    r.message = bad->second.message();
+    out.results.push_back(std::move(r));
+  }
+  for (NoteResult& res : out.results) {
+    if (!res.reserved) continue;
+    // Stored before SendInstruction answers, outside the registry lock.
+    const Status saved = store_->SaveNote(*res.reserved);
+    res.reserved.reset();
+    if (!saved.ok()) {
+      res.state = NoteState::kRejected;
+      res.message = saved.message();
+      spdlog::error("fleet: note {} for {} not stored: {}", out.instruction_id, res.robot_id,
+                    saved.ToString());
+    }
+    fx.Append(core_.Commit(out.instruction_id, res.robot_id, saved, req.what, now));
+  }
+  Run(std::move(fx));
+  return out;
+}
+
+StatusOr<EstopOutcome> FleetHub::EmergencyStop(bool engage, const std::string& reason, bool all_robots,
+                                               const std::vector<std::string>& robot_ids) {
+  const std::vector<std::string> targets = core_.Targets(all_robots, robot_ids);
+  if (targets.empty()) return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
+  EstopOutcome out;
+  FleetEffects fx = core_.EmergencyStop(engage, reason, targets, UnixNowNs(), &out.robot_ids);
+  std::vector<std::pair<std::string, EstopRecord>> stops = std::move(fx.estops);
+  fx.estops.clear();
+  // The stops reach the robots (Run makes link stops first) before they are recorded.
+  Run(std::move(fx));
+  for (const auto& [robot, stop] : stops) {
+    Status s = store_->SaveEstop(robot, stop);
+    if (!s.ok()) {
+      spdlog::error("fleet: emergency stop for {} not recorded: {}", robot, s.ToString());
+      if (out.stored.ok()) out.stored = s.WithPrefix("emergency stop for \"" + robot + "\" not recorded");
+    }
+  }
+  return out;
+}
+
+void FleetHub::StartExpiryClock() {
+  clock_ = std::thread([this] {
+    std::unique_lock<std::mutex> lock(clock_mu_);
+    const auto period = std::chrono::milliseconds(options_.expiry_period_ms);
+    while (!clock_cv_.wait_for(lock, period, [&] { return stop_clock_; })) {
+      lock.unlock();
+      Run(core_.Expire(UnixNowNs()));
+      lock.lock();
+    }
+  });
+}
+
+void FleetHub::StopClock() {
+  {
+    std::lock_guard<std::mutex> lock(clock_mu_);
+    stop_clock_ = true;
+  }
+  clock_cv_.notify_all();
+  if (clock_.joinable()) clock_.join();
+}
+
+void FleetHub::Shutdown() {
+  StopClock();
+  Run(core_.CloseAll(StatusCode::kUnavailable, "server is shutting down"));
+  StopWriter();  // writes what is queued; later effects are written on their own thread
+}
+
+}  // namespace pace::server
