@@ -4,7 +4,7 @@
 FROM debian:12 AS build
 RUN apt-get update && apt-get install -y --no-install-recommends \
       build-essential cmake ninja-build git ca-certificates pkg-config \
-      libeigen3-dev libspdlog-dev libcli11-dev nlohmann-json3-dev libcpp-httplib-dev libsqlite3-dev \
+      libeigen3-dev libspdlog-dev libcli11-dev nlohmann-json3-dev libcpp-httplib-dev libsqlite3-dev libhiredis-dev \
       libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc libtorch-dev \
       libopencv-dev libgtest-dev libgmock-dev libbenchmark-dev \
     && rm -rf /var/lib/apt/lists/*
@@ -16,7 +16,7 @@ RUN cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release \
 FROM debian:12
 # Runtime libraries only; libopenblas0-openmp, the BLAS scripts/setup-deps.sh installs for the tests and benchmarks.
 RUN apt-get update && apt-get install -y --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libtorch1.13 libopenblas0-openmp libspdlog1.10 libsqlite3-0 \
+      libgrpc++1.51 libprotobuf32 libtorch1.13 libopenblas0-openmp libspdlog1.10 libsqlite3-0 libhiredis0.14 \
       libopencv-imgcodecs406 libopencv-imgproc406 ca-certificates \
     && rm -rf /var/lib/apt/lists/* \
     && useradd --system --uid 10001 --home /var/lib/pace --create-home pace
