@@ -137,7 +137,7 @@ case "${target}" in
     srcs=("${core_srcs[@]}" "${language_srcs[@]}" language/src/llm_interpreter.cpp "${gen}/instructions_system_prompt.cpp"
       proto/src/convert.cpp
       models/src/input.cpp models/src/encoding.cpp "${fleet_srcs[@]}")
-    libs=($(grpc_libs) -lsqlite3 -lcpp-httplib -lssl -lcrypto -lspdlog -lfmt)
+    libs=($(grpc_libs) -lsqlite3 -lhiredis -lcpp-httplib -lssl -lcrypto -lspdlog -lfmt)
     ;;
   ros_map | world)
     srcs=("${core_srcs[@]}" "${sim_srcs[@]}" sim/src/ros_map.cpp)
@@ -149,7 +149,7 @@ case "${target}" in
   server_config)
     srcs=("${core_srcs[@]}" "${language_srcs[@]}" language/src/llm_interpreter.cpp
       "${gen}/instructions_system_prompt.cpp" server/src/config.cpp)
-    libs=(-lcpp-httplib -lssl -lcrypto -lspdlog -lfmt -pthread)
+    libs=(-lhiredis -lcpp-httplib -lssl -lcrypto -lspdlog -lfmt -pthread)
     ;;
   *)
     echo "unknown target \"${target}\"; one of: ${targets[*]}" >&2
