@@ -14,17 +14,12 @@
 
 #include "pace/server/fleet_hub.h"
 
+#include "../support/instructions.h"
+
 namespace pace::server {
 namespace {
 
-Instruction Turn(Direction d, int severity, double meters) {
-  Instruction in;
-  in.direction = d;
-  in.severity = severity;
-  in.distance_m = meters;
-  in.distance = DistanceBinFromMeters(meters);
-  return in;
-}
+using pace::testing::Turn;
 
 TrackedNote Note(const std::string& id, double meters, int64_t expires_ns = 1'000'000'000) {
   TrackedNote n;

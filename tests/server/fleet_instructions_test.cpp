@@ -6,17 +6,12 @@
 
 #include <cmath>
 
+#include "../support/instructions.h"
+
 namespace pace::server {
 namespace {
 
-Instruction Turn(Direction d, int severity, double meters) {
-  Instruction in;
-  in.direction = d;
-  in.severity = severity;
-  in.distance_m = meters;
-  in.distance = DistanceBinFromMeters(meters);
-  return in;
-}
+using pace::testing::Turn;
 
 TrackedNote Note(std::vector<Instruction> ins) {
   TrackedNote n;
