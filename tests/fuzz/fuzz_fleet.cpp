@@ -29,7 +29,7 @@
 #include <vector>
 
 #include "fleet_service.h"
-#include "fuzz_support.h"
+#include "fuzz_proto_support.h"
 #include "pace/models/input.h"
 #include "pace/proto/convert.h"
 #include "pace/server/batcher.h"
@@ -270,14 +270,7 @@ void WriteSeeds() {
 
 }  // namespace
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  google::protobuf::SetLogHandler(nullptr);  // invalid UTF-8 in a string field is logged, then refused
-  if (pace::fuzz::MakingSeeds() != nullptr) {
-    WriteSeeds();
-    std::exit(0);
-  }
-  return 0;
-}
+extern "C" int LLVMFuzzerInitialize(int*, char***) { return pace::fuzz::InitializeMessageTarget(WriteSeeds); }
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace pace;

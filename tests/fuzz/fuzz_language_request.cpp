@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "fuzz_support.h"
+#include "fuzz_proto_support.h"
 #include "pace/language/interpreter.h"
 #include "pace/proto/convert.h"
 #include "pace/v1/language.pb.h"
@@ -58,14 +58,7 @@ const std::vector<std::unique_ptr<pace::language::InstructionInterpreter>>& Inte
 
 }  // namespace
 
-extern "C" int LLVMFuzzerInitialize(int*, char***) {
-  google::protobuf::SetLogHandler(nullptr);  // invalid UTF-8 in a string field is logged, then refused
-  if (pace::fuzz::MakingSeeds() != nullptr) {
-    WriteSeeds();
-    std::exit(0);
-  }
-  return 0;
-}
+extern "C" int LLVMFuzzerInitialize(int*, char***) { return pace::fuzz::InitializeMessageTarget(WriteSeeds); }
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace pace;
