@@ -33,11 +33,12 @@ add_library(pace_server
 add_library(pace::server ALIAS pace_server)
 find_package(SQLite3 REQUIRED)
 find_package(nlohmann_json REQUIRED)
+find_package(OpenSSL REQUIRED)  # SHA-256 of bearer tokens (src/auth.cpp)
 target_include_directories(pace_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pace_server
   PUBLIC pace::core pace::fleet pace::proto pace::models pace::language pace::language_llm
   PRIVATE gRPC::grpc++_reflection spdlog::spdlog PkgConfig::PACE_SERVER_HTTPLIB SQLite::SQLite3
-          PkgConfig::PACE_SERVER_HIREDIS
+          PkgConfig::PACE_SERVER_HIREDIS OpenSSL::Crypto
           nlohmann_json::nlohmann_json)
 pace_warnings(pace_server)
 

@@ -2,11 +2,23 @@
 
 #include <algorithm>
 
+#include <openssl/crypto.h>
+#include <openssl/sha.h>
 #include <nlohmann/json.hpp>
 
 #include "pace/core/config.h"
 
 namespace pace::server {
+namespace {
+
+std::string Digest(const char* data, size_t size) {
+  unsigned char out[SHA256_DIGEST_LENGTH];
+  SHA256(reinterpret_cast<const unsigned char*>(data), size, out);
+  return std::string(reinterpret_cast<const char*>(out), sizeof out);
+}
+std::string Digest(const std::string& s) { return Digest(s.data(), s.size()); }
+
+}  // namespace
 
 StatusOr<AuthTable> AuthTable::Load(const std::string& path) {
   if (path.empty()) return AuthTable();
@@ -23,7 +35,7 @@ StatusOr<AuthTable> AuthTable::FromJson(const std::string& text, const std::stri
       j["supervisor_token"].get<std::string>().empty()) {
     return InvalidArgumentError(source + ": supervisor_token: missing or empty");
   }
-  t.supervisor_token_ = j["supervisor_token"].get<std::string>();
+  t.supervisor_digest_ = Digest(j["supervisor_token"].get<std::string>());
   if (!j.contains("robots") || !j["robots"].is_object()) {
     return InvalidArgumentError(source + ": robots: missing (an object robot id -> token)");
   }
@@ -32,12 +44,12 @@ StatusOr<AuthTable> AuthTable::FromJson(const std::string& text, const std::stri
     if (!it.value().is_string() || it.value().get<std::string>().empty()) {
       return InvalidArgumentError(source + ": robots." + it.key() + ": token missing or empty");
     }
-    const std::string token = it.value().get<std::string>();
+    const std::string digest = Digest(it.value().get<std::string>());
     // A shared token would let one robot speak as another.
-    if (token == t.supervisor_token_ || t.robot_by_token_.count(token)) {
+    if (digest == t.supervisor_digest_ || t.robot_by_digest_.count(digest)) {
       return InvalidArgumentError(source + ": robots." + it.key() + ": token is used twice");
     }
-    t.robot_by_token_[token] = it.key();
+    t.robot_by_digest_[digest] = it.key();
   }
   return t;
 }
@@ -49,21 +61,24 @@ StatusOr<Caller> AuthTable::Identify(
   if (it == metadata.end()) {
     return UnauthenticatedError("missing \"authorization: Bearer <token>\" metadata");
   }
-  const std::string value(it->second.data(), it->second.size());
-  static const std::string kPrefix = "Bearer ";
-  if (value.compare(0, kPrefix.size(), kPrefix) != 0) {
+  const grpc::string_ref value = it->second;
+  static constexpr char kPrefix[] = "Bearer ";
+  static constexpr size_t kPrefixSize = sizeof kPrefix - 1;
+  if (value.size() < kPrefixSize || value.substr(0, kPrefixSize) != grpc::string_ref(kPrefix, kPrefixSize)) {
     return UnauthenticatedError("authorization metadata must be \"Bearer <token>\"");
   }
-  const std::string token = value.substr(kPrefix.size());
-  if (token == supervisor_token_) return Caller{Role::kSupervisor, ""};
-  auto r = robot_by_token_.find(token);
-  if (r == robot_by_token_.end()) return UnauthenticatedError("unknown token");
+  const std::string digest = Digest(value.data() + kPrefixSize, value.size() - kPrefixSize);
+  if (CRYPTO_memcmp(digest.data(), supervisor_digest_.data(), digest.size()) == 0) {
+    return Caller{Role::kSupervisor, ""};
+  }
+  auto r = robot_by_digest_.find(digest);
+  if (r == robot_by_digest_.end()) return UnauthenticatedError("unknown token");
   return Caller{Role::kRobot, r->second};
 }
 
 std::vector<std::string> AuthTable::robot_ids() const {
   std::vector<std::string> ids;
-  for (const auto& [token, id] : robot_by_token_) ids.push_back(id);
+  for (const auto& [digest, id] : robot_by_digest_) ids.push_back(id);
   std::sort(ids.begin(), ids.end());
   return ids;
 }

@@ -9,6 +9,12 @@
 //   StatusOr<AuthTable> auth = AuthTable::Load(config.auth_file);
 //   StatusOr<Caller> who = auth->Identify(ctx->client_metadata());
 //
+// Tokens are kept and looked up as SHA-256 digests, and the supervisor's is compared in constant time: how
+// long a wrong token takes to refuse depends on its digest, which says nothing about a valid token's prefix.
+// Failed attempts are not rate-limited per peer: tokens are meant to be long and random (a guess cannot
+// succeed), and robots behind one NAT address must not lock each other out. Each refusal is counted in
+// pace_requests_total{code="UNAUTHENTICATED"} (server/README.md, "Hostile clients").
+//
 // Threading: immutable after Load(); concurrent const use is safe.
 #pragma once
 
@@ -44,8 +50,8 @@ class AuthTable {
 
  private:
   bool enabled_ = false;
-  std::string supervisor_token_;
-  std::map<std::string, std::string> robot_by_token_;
+  std::string supervisor_digest_;                       // SHA-256 of the supervisor token
+  std::map<std::string, std::string> robot_by_digest_;  // SHA-256 of a robot token -> robot id
 };
 
 // PERMISSION_DENIED unless `caller` may use supervisor RPCs.

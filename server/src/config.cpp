@@ -27,6 +27,8 @@ Status ServerConfig::Validate() const {
   }
   PACE_RETURN_IF_ERROR(CheckInRange("max_instruction_ttl_s", max_instruction_ttl_s, 0.001, 86400.0 * 7));
   PACE_RETURN_IF_ERROR(CheckInRange("max_observation_age_s", max_observation_age_s, 0.001, 3600.0));
+  PACE_RETURN_IF_ERROR(CheckInRange("robot_write_timeout_s", robot_write_timeout_s, 0.05, 3600.0));
+  PACE_RETURN_IF_ERROR(CheckInRange("max_robot_message_hz", max_robot_message_hz, 0.1, 10000.0));
   PACE_RETURN_IF_ERROR(CheckPositive("latency_alert_ms", latency_alert_ms));
   PACE_RETURN_IF_ERROR(CheckCount("max_active_notes_per_robot", max_active_notes_per_robot, 1, 1000));
   if (tls_cert_file.empty() != tls_key_file.empty()) {

@@ -200,14 +200,15 @@ StatusOr<FleetEffects> FleetCore::Attach(const std::string& robot_id, std::share
   return fx;
 }
 
-FleetEffects FleetCore::Detach(const std::string& robot_id, const RobotLink* link) {
+FleetEffects FleetCore::Detach(const std::string& robot_id, const RobotLink* link, const std::string& why) {
   FleetEffects fx;
   std::lock_guard<std::mutex> lock(mu_);
   Robot* r = FindLocked(robot_id);
   if (r == nullptr || r->link.get() != link) return fx;  // already superseded
   fx.released.push_back(std::move(r->link));             // may be the link's last reference
   r->link = nullptr;
-  fx.events.push_back(Event(FleetEventType::kDisconnected, robot_id, "", UnixNowNs(), "disconnected"));
+  fx.events.push_back(Event(FleetEventType::kDisconnected, robot_id, "", UnixNowNs(),
+                            why.empty() ? "disconnected" : "disconnected: " + why));
   return fx;
 }
 
@@ -306,6 +307,15 @@ FleetEffects FleetCore::CloseAll(StatusCode code, const std::string& why) {
     fx.calls.push_back(std::move(c));
   }
   return fx;
+}
+
+std::vector<std::shared_ptr<RobotLink>> FleetCore::Links() const {
+  std::vector<std::shared_ptr<RobotLink>> out;
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const auto& [id, r] : robots_) {
+    if (r.link != nullptr) out.push_back(r.link);
+  }
+  return out;
 }
 
 std::vector<std::string> FleetCore::Targets(bool all, const std::vector<std::string>& ids) const {

@@ -250,6 +250,7 @@ void FleetHub::StartExpiryClock() {
     while (!clock_cv_.wait_for(lock, period, [&] { return stop_clock_; })) {
       lock.unlock();
       Run(core_.Expire(UnixNowNs()));
+      for (const std::shared_ptr<RobotLink>& link : core_.Links()) link->Tick();
       lock.lock();
     }
   });

@@ -2,9 +2,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -162,7 +164,10 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
                              public RobotLink {
  public:
   ConnectReactor(FleetContext* fleet, grpc::CallbackServerContext* ctx)
-      : fleet_(fleet), queue_(Queue::Options{}) {
+      : fleet_(fleet),
+        ctx_(ctx),
+        queue_(Queue::Options{kMaxWaiting, Queue::WhenFull::kRefuse}),
+        read_tokens_(fleet->config().max_robot_message_hz) {
     if (fleet_->shutting_down.load()) {
       RequestFinish(ToGrpc(StatusCode::kUnavailable, "server is shutting down"));
       return;
@@ -200,11 +205,35 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
     m.mutable_emergency_stop()->set_engaged(estop.engaged);
     m.mutable_emergency_stop()->set_reason(estop.reason);
     m.mutable_emergency_stop()->set_issued_by("supervisor");
-    Enqueue(std::move(m), 0, /*priority=*/true);
+    Enqueue(std::move(m), kEmergencyStop, /*priority=*/true);  // the latest stop state replaces a waiting one
   }
   void Close(StatusCode code, const std::string& why) override {
     cancelled_.store(true);
     RequestFinish(ToGrpc(code, why));
+  }
+  // A write that waits longer than robot_write_timeout_s means the robot stopped reading (its flow-control
+  // window is full): it would not hear an emergency stop either, so it is dropped, visibly.
+  void Tick() override {
+    const std::optional<Clock::time_point> started = queue_.write_started();
+    const double waited_s = started ? std::chrono::duration<double>(Clock::now() - *started).count() : 0.0;
+    if (waited_s > fleet_->config().robot_write_timeout_s) {
+      char why[128];
+      std::snprintf(why, sizeof why,
+                    "not reading its stream (a write waited %.1f s, robot_write_timeout_s %g)", waited_s,
+                    fleet_->config().robot_write_timeout_s);
+      Drop(why);
+      return;
+    }
+    // A read held back by the rate limit resumes once a token is there.
+    bool resume = false;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (read_paused_ && !queue_.finish_requested() && read_tokens_.Take(Clock::now())) {
+        read_paused_ = false;
+        resume = true;
+      }
+    }
+    if (resume) StartRead(&in_);
   }
 
   void OnReadDone(bool ok) override {
@@ -213,7 +242,7 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
       return;
     }
     Handle();
-    if (!queue_.finish_requested()) StartRead(&in_);
+    if (!queue_.finish_requested()) ReadNextWhenAllowed();
   }
 
   void OnWriteDone(bool ok) override {
@@ -227,8 +256,14 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
 
   void OnDone() override {
     if (attached_) {
-      FleetEffects fx = fleet_->core().Detach(robot_id_, this);
-      if (!fx.events.empty()) spdlog::info("fleet: robot {} disconnected", robot_id_);
+      std::string why;
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        why = drop_reason_;
+      }
+      FleetEffects fx = fleet_->core().Detach(robot_id_, this, why);
+      if (!fx.events.empty())
+        spdlog::info("fleet: robot {} disconnected{}", robot_id_, why.empty() ? "" : ": " + why);
       fleet_->Run(std::move(fx));
     }
     cancelled_.store(true);
@@ -245,6 +280,24 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
   // Coalescing keys: a waiting forecast or instruction list is replaced by a newer one.
   static constexpr int kForecast = 1;
   static constexpr int kInstructions = 2;
+  static constexpr int kEmergencyStop = 3;
+  // Most messages waiting for the robot. Forecasts, instruction lists and stops replace their waiting
+  // predecessor, so only observation errors accumulate, and only while the robot sends and does not read.
+  static constexpr size_t kMaxWaiting = 256;
+
+  // Ends the stream now, even with a write stuck in flight (Finish would queue behind it): the robot's
+  // client sees CANCELLED; the supervisor sees the disconnect event with `why`, and the log has it.
+  void Drop(const std::string& why) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (!drop_reason_.empty()) return;
+      drop_reason_ = why;
+    }
+    spdlog::warn("fleet: dropping robot {}: {}", robot_id_.empty() ? "(before hello)" : robot_id_, why);
+    cancelled_.store(true);
+    RequestFinish(ToGrpc(StatusCode::kResourceExhausted, why));
+    ctx_->TryCancel();
+  }
 
   struct Pending {
     uint64_t sequence = 0;
@@ -257,11 +310,26 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
                std::vector<std::string> tag = {}) {
     if (const v1::FleetMessage* m = queue_.Push(std::move(msg), coalesce, priority, std::move(tag))) {
       StartWrite(m);
+    } else if (queue_.refused() > 0) {
+      Drop("not reading its stream (" + std::to_string(kMaxWaiting) + " messages waiting)");
     }
   }
 
   void RequestFinish(grpc::Status status) {
     if (std::optional<grpc::Status> now = queue_.RequestFinish(std::move(status))) Finish(*now);
+  }
+
+  // Reads the robot's next message now, or, above max_robot_message_hz, leaves it unread until Tick finds a
+  // token: HTTP/2 flow control then holds the robot's writes, so a flooding robot costs the server nothing.
+  void ReadNextWhenAllowed() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (!read_tokens_.Take(Clock::now())) {
+        read_paused_ = true;
+        return;
+      }
+    }
+    StartRead(&in_);
   }
 
   void SendError(uint64_t seq, const Status& s) {
@@ -430,7 +498,31 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
     return self_;
   }
 
+  // Messages per second with one second of burst.
+  class TokenBucket {
+   public:
+    explicit TokenBucket(double rate_hz) : rate_(rate_hz), tokens_(std::max(1.0, rate_hz)) {}
+    bool Take(Clock::time_point now) {
+      if (started_) {
+        tokens_ = std::min(std::max(1.0, rate_),
+                           tokens_ + rate_ * std::chrono::duration<double>(now - last_).count());
+      }
+      started_ = true;
+      last_ = now;
+      if (tokens_ < 1.0) return false;
+      tokens_ -= 1.0;
+      return true;
+    }
+
+   private:
+    const double rate_;
+    double tokens_;
+    bool started_ = false;
+    Clock::time_point last_;
+  };
+
   FleetContext* const fleet_;
+  grpc::CallbackServerContext* const ctx_;  // valid until OnDone
   Caller caller_;
   v1::RobotMessage in_;
   std::string robot_id_;
@@ -440,7 +532,10 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
   std::atomic<bool> cancelled_{false};
 
   Queue queue_;
-  std::mutex mu_;  // self_, pending_, inflight_
+  std::mutex mu_;  // self_, pending_, inflight_, drop_reason_, read_tokens_, read_paused_
+  std::string drop_reason_;
+  TokenBucket read_tokens_;
+  bool read_paused_ = false;  // the next read waits for Tick
   std::optional<Pending> pending_;
   bool inflight_ = false;  // an observation is in the batcher (or being submitted)
 };

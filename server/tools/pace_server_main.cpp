@@ -60,6 +60,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--max-observation-age-s", config.max_observation_age_s, "older observations are skipped")
       ->capture_default_str();
+  app.add_option("--robot-write-timeout-s", config.robot_write_timeout_s,
+                 "drop a robot whose stream write waits this long (it stopped reading)")
+      ->capture_default_str();
+  app.add_option("--max-robot-message-hz", config.max_robot_message_hz,
+                 "messages read per second from one robot stream; a faster robot is slowed by flow control")
+      ->capture_default_str();
   app.add_option("--latency-alert-ms", config.latency_alert_ms, "Fleet forecast latency that raises an alert")
       ->capture_default_str();
   app.add_option("--max-active-notes", config.max_active_notes_per_robot, "pending instructions per robot")

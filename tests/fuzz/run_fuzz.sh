@@ -144,7 +144,7 @@ case "${target}" in
     ;;
   auth_file)
     srcs=("${core_srcs[@]}" server/src/auth.cpp)
-    libs=($(grpc_libs))
+    libs=($(grpc_libs) -lcrypto)
     ;;
   server_config)
     srcs=("${core_srcs[@]}" "${language_srcs[@]}" language/src/llm_interpreter.cpp

@@ -47,4 +47,7 @@ if(PACE_BUILD_MODELS)
   pace_add_test(fleet_service_test SOURCES fleet_service_test.cpp LIBS pace::server pace::proto SQLite::SQLite3
                 PROPERTIES FIXTURES_REQUIRED test_model)
   target_compile_definitions(fleet_service_test PRIVATE PACE_REDIS_SERVER="${PACE_REDIS_SERVER}")
+  # Hostile clients (server/README.md, "Hostile clients"); prints the good robot's forecast p50/p99.
+  pace_add_test(hostile_client_test SOURCES hostile_client_test.cpp LIBS pace::server pace::proto
+                PROPERTIES FIXTURES_REQUIRED test_model TIMEOUT 300)
 endif()

@@ -48,11 +48,17 @@ struct ServerConfig {
       "pace-fleet.db";                   // SQLite file for instructions and audit; ":memory:" = not kept
   double max_instruction_ttl_s = 600.0;  // SendInstruction ttl_s above this is refused
   double max_observation_age_s = 1.0;    // observations older than this when inference starts are skipped
-  double latency_alert_ms = 250.0;       // a Fleet forecast slower than this raises a WatchFleet alert
-  int max_active_notes_per_robot = 8;    // more pending SendInstruction notes for one robot are rejected
-  std::string tls_cert_file;             // PEM server certificate; empty = plaintext
-  std::string tls_key_file;              // PEM private key of tls_cert_file
-  std::string tls_client_ca_file;        // PEM CA: when set, clients must present a certificate it signed
+  // A robot stream whose write has waited this long (the robot stopped reading, so it would not hear an
+  // emergency stop either) is dropped; the supervisor sees it disconnected with the reason.
+  double robot_write_timeout_s = 5.0;
+  // Messages per second the server reads from one robot stream (token bucket, one second of burst); above
+  // it the next read waits, so HTTP/2 flow control slows the robot's writes. Nothing is dropped.
+  double max_robot_message_hz = 50.0;
+  double latency_alert_ms = 250.0;     // a Fleet forecast slower than this raises a WatchFleet alert
+  int max_active_notes_per_robot = 8;  // more pending SendInstruction notes for one robot are rejected
+  std::string tls_cert_file;           // PEM server certificate; empty = plaintext
+  std::string tls_key_file;            // PEM private key of tls_cert_file
+  std::string tls_client_ca_file;      // PEM CA: when set, clients must present a certificate it signed
   // HOST:PORT of a Redis server that keeps the fleet's notes, audit log and stops instead of
   // fleet_db_path; empty = SQLite. One pace-server per prefix for now (server/README.md, "Several replicas").
   std::string fleet_redis;

@@ -73,6 +73,9 @@ class RobotLink {
                                 std::vector<std::string> note_ids) = 0;
   virtual void SendEmergencyStop(const EstopRecord& estop) = 0;  // ahead of anything waiting
   virtual void Close(StatusCode code, const std::string& why) = 0;
+  // Called by the hub's clock (every expiry period) on every attached link, with no fleet lock held: a
+  // transport checks its own health here (pace-server drops a robot that has stopped reading its stream).
+  virtual void Tick() {}
 };
 
 struct LinkCall {
@@ -180,8 +183,9 @@ class FleetCore {
   // PERMISSION_DENIED for a robot that is not configured (closed membership). A link already attached for
   // the robot is closed (ABORTED): the newest connection wins.
   StatusOr<FleetEffects> Attach(const std::string& robot_id, std::shared_ptr<RobotLink> link, int64_t now);
-  // Nothing when `link` is no longer the robot's (it was superseded).
-  FleetEffects Detach(const std::string& robot_id, const RobotLink* link);
+  // Nothing when `link` is no longer the robot's (it was superseded). `why` ends the disconnect event's
+  // message ("disconnected: why"); empty = the robot went away.
+  FleetEffects Detach(const std::string& robot_id, const RobotLink* link, const std::string& why = "");
   // An accepted observation. `*supervisor` receives the robot's current supervisor instructions (issue
   // order) for the forecaster.
   FleetEffects Observe(const std::string& robot_id, const RobotTelemetry& telemetry, int64_t now,
@@ -192,6 +196,8 @@ class FleetCore {
                               int64_t now);
   FleetEffects Expire(int64_t now);  // every note whose ttl ran out
   FleetEffects CloseAll(StatusCode code, const std::string& why);
+  // Every attached link (for the hub's clock).
+  std::vector<std::shared_ptr<RobotLink>> Links() const;
 
   // --- Supervisor.
   // The robots addressed: every known robot, or `ids` without repeats (unknown ones included).

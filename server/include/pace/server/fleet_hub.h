@@ -9,8 +9,9 @@
 // kMaxPendingAudit waiting; beyond that the oldest are dropped and counted in the log). The two writes a
 // supervisor waits for are made on the caller's thread: the note SendInstruction accepts (before it
 // answers, before the robot hears of it) and the stop EmergencyStop records (after the robots have it). It
-// runs the expiry clock (every 100 ms) and the two supervisor operations that need the store in the middle of
-// a transition (Send, EmergencyStop). The gRPC layer (fleet_service.cpp) converts messages and calls these.
+// runs the clock (every 100 ms: note ttls, and each robot link's Tick) and the two supervisor operations that
+// need the store in the middle of a transition (Send, EmergencyStop). The gRPC layer (fleet_service.cpp)
+// converts messages and calls these.
 //
 //   auto hub = FleetHub::Create(options, auth.robot_ids(), *OpenSqliteFleetStore(path), &watchers);
 //   StatusOr<NoteOutcome> sent = (*hub)->Send(request);

@@ -5,7 +5,9 @@
 // write next and when to finish. The rules: a message with a coalescing key replaces a waiting one with
 // the same key (a newer forecast or instruction list supersedes the older: the robot wants the latest,
 // not a backlog); a priority message goes ahead of everything waiting (an emergency stop); with a capacity,
-// a full queue drops its oldest waiting message (a watcher that far behind loses the oldest events).
+// a full queue either drops its oldest waiting message (kDropOldest: a watcher that far behind loses the
+// oldest events) or refuses the new one and says so (kRefuse: the caller ends a stream whose peer does not
+// read, rather than lose a message it must deliver).
 // Finishing waits for the write in flight; what is still waiting then is dropped.
 //
 //   WriteQueue<v1::FleetEvent, grpc::Status> q(WriteQueue<v1::FleetEvent, grpc::Status>::Options{1024});
@@ -17,6 +19,7 @@
 // Threading: thread-safe (one internal mutex). The pointers returned stay valid until the next WriteDone.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <deque>
 #include <mutex>
@@ -30,8 +33,10 @@ namespace pace::server {
 template <typename Msg, typename FinishStatus>
 class WriteQueue {
  public:
+  enum class WhenFull { kDropOldest, kRefuse };
   struct Options {
     size_t capacity = 0;  // most messages waiting; 0 = no limit
+    WhenFull when_full = WhenFull::kDropOldest;
   };
   struct Done {
     const Msg* next = nullptr;             // start this write now
@@ -42,7 +47,8 @@ class WriteQueue {
   explicit WriteQueue(Options options) : options_(options) {}
 
   // Queues `msg`; returns it when the caller must start writing it now. `coalesce` != 0 replaces a waiting
-  // message with the same key; `tag` comes back in Done::written_tag once the message was written.
+  // message with the same key; `tag` comes back in Done::written_tag once the message was written. A
+  // message refused by a full kRefuse queue is dropped and counted in refused().
   const Msg* Push(Msg msg, int coalesce = 0, bool priority = false, std::vector<std::string> tag = {}) {
     std::lock_guard<std::mutex> lock(mu_);
     if (finish_requested_) return nullptr;
@@ -56,6 +62,10 @@ class WriteQueue {
       }
     }
     if (options_.capacity > 0 && waiting_.size() >= options_.capacity) {
+      if (options_.when_full == WhenFull::kRefuse) {
+        ++refused_;
+        return nullptr;
+      }
       waiting_.pop_front();
       ++dropped_;
     }
@@ -107,6 +117,25 @@ class WriteQueue {
     std::lock_guard<std::mutex> lock(mu_);
     return dropped_;
   }
+  size_t refused() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return refused_;
+  }
+  size_t waiting() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return waiting_.size();
+  }
+  // True while a write is in flight (started and not yet completed).
+  bool writing() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return writing_;
+  }
+  // When the write in flight was handed out (steady clock); nullopt when none is in flight.
+  std::optional<std::chrono::steady_clock::time_point> write_started() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!writing_) return std::nullopt;
+    return write_started_;
+  }
 
  private:
   struct Item {
@@ -118,6 +147,7 @@ class WriteQueue {
     current_ = std::move(waiting_.front());
     waiting_.pop_front();
     writing_ = true;
+    write_started_ = std::chrono::steady_clock::now();
     return &current_.msg;
   }
 
@@ -126,10 +156,12 @@ class WriteQueue {
   std::deque<Item> waiting_;
   Item current_;
   bool writing_ = false;
+  std::chrono::steady_clock::time_point write_started_{};
   bool finish_requested_ = false;
   bool finished_ = false;
   FinishStatus status_{};
   size_t dropped_ = 0;
+  size_t refused_ = 0;
 };
 
 }  // namespace pace::server
