@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <cstdio>
 #include <future>
 #include <map>
 #include <mutex>
@@ -166,13 +167,19 @@ void SubmitCounted(Batcher& b, int n, std::atomic<int>& ok) {
   }
 }
 
+// Drain fires a batch that would otherwise wait out its 1 s fill delay: `run` records when it is entered,
+// and it must be entered while the first Drain (50 ms) is waiting, long before the delay. A Drain that did
+// nothing would leave `run` unentered and fail the first check.
 TEST(BatcherTest, DrainRunsWhatIsQueuedWithoutWaitingForTheBatchToFill) {
   auto rt = LoadRuntime();
   ASSERT_NE(rt, nullptr);
   std::promise<void> release;
   std::shared_future<void> gate = release.get_future().share();
   std::atomic<bool> block{true};
+  std::atomic<int> entered{0};
+  std::atomic<int> batch_size{0};
   auto run = [&](const std::vector<models::ForecastInput>& in) {
+    if (entered.fetch_add(1) == 0) batch_size = static_cast<int>(in.size());
     if (block.load()) gate.wait();
     return rt->Run(in);
   };
@@ -182,10 +189,18 @@ TEST(BatcherTest, DrainRunsWhatIsQueuedWithoutWaitingForTheBatchToFill) {
   Metrics metrics;
   auto b = Batcher::Create(o, run, &metrics);
   ASSERT_TRUE(b.ok());
+  entered = 0;  // warm-up passes ran through `run` too
   std::atomic<int> ok{0};
+  const auto submitted = Clock::now();
   SubmitCounted(**b, 2, ok);
   // The batch is held in `run`: Drain must report that it is not idle when its deadline passes...
   EXPECT_FALSE((*b)->Drain(Clock::now() + std::chrono::milliseconds(50)));
+  const auto after_first_drain = Clock::now();
+  EXPECT_EQ(entered.load(), 1) << "Drain did not fire the waiting batch";
+  EXPECT_EQ(batch_size.load(), 2);  // both requests in the one batch Drain fired
+  if (after_first_drain - submitted >= std::chrono::milliseconds(900)) {
+    std::printf("note: the machine stalled past the fill delay; the check above proves nothing this run\n");
+  }
   EXPECT_EQ(ok.load(), 0);
   // ...and once released, return with both answered.
   block = false;

@@ -44,6 +44,9 @@ TEST(FleetServiceTest, InstructionsReachExactlyTheAddressedRobots) {
   ASSERT_TRUE(Send(server->port(), "sup", {"r3"}, "left in 3 m", "to-3", &resp).ok());
   ASSERT_TRUE(r3.WaitFor(HasInstruction("to-3")));
   EXPECT_FALSE(r3.SawInstruction("to-12"));
+  // The same for r1: a note sent to it after to-3 arrives first, so to-3 would have come before it.
+  ASSERT_TRUE(Send(server->port(), "sup", {"r1"}, "right in 4 m", "to-1-later", &resp).ok());
+  ASSERT_TRUE(r1.WaitFor(HasInstruction("to-1-later")));
   EXPECT_FALSE(r1.SawInstruction("to-3"));
 }
 
@@ -211,6 +214,7 @@ TEST(FleetServiceTest, ExpiredInstructionsAreReportedNotLost) {
   auto stub = Stub(server->port());
   grpc::ClientContext wctx;
   wctx.AddMetadata("authorization", "Bearer sup");
+  wctx.set_deadline(std::chrono::system_clock::now() + kWait);  // Read returns false at the latest then
   auto watch = stub->WatchFleet(&wctx, {});
   v1::SendInstructionResponse resp;
   ASSERT_TRUE(Send(server->port(), "sup", {"r3"}, "left in 30 m", "short-lived", &resp, /*ttl=*/0.2).ok());

@@ -14,6 +14,12 @@ import time
 import grpc
 
 
+def check(condition, what=""):
+    """A check that runs under python -O too (a bare assert would be stripped)."""
+    if not condition:
+        raise SystemExit(f"FAILED: {what}" if what != "" else "FAILED")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--server", required=True)
@@ -44,7 +50,7 @@ def main():
             m = re.search(r"listening on port (\d+)", line)
             if m:
                 port = int(m.group(1))
-        assert port, "pace-server did not report its port"
+        check(port, "pace-server did not report its port")
         channel = grpc.insecure_channel(f"127.0.0.1:{port}")
 
         def unary(path, req, resp_cls, timeout=30):
@@ -60,7 +66,7 @@ def main():
             if status == health_pb2.HealthCheckResponse.SERVING:
                 break
             time.sleep(0.2)
-        assert status == health_pb2.HealthCheckResponse.SERVING, f"health {status}"
+        check(status == health_pb2.HealthCheckResponse.SERVING, f"health {status}")
 
         cells = bytearray([0xFF]) * (240 * 240)  # -1 = unknown, as int8
         for r in range(110, 130):
@@ -72,27 +78,27 @@ def main():
                                                  distance=common_pb2.DISTANCE_BIN_SHORT)],
             request_id="py-1")
         resp = unary("/pace.v1.Forecaster/Forecast", req, forecaster_pb2.ForecastResponse)
-        assert resp.request_id == "py-1", resp.request_id
-        assert resp.level2.width == 240 and len(resp.level2.cells) == 240 * 240
-        assert set(resp.level2.cells) <= {0x00, 0x01, 0xFF}
-        assert resp.model_version == "compact/test", resp.model_version
+        check(resp.request_id == "py-1", resp.request_id)
+        check(resp.level2.width == 240 and len(resp.level2.cells) == 240 * 240, "level2 is 240 x 240")
+        check(set(resp.level2.cells) <= {0x00, 0x01, 0xFF}, 'set(resp.level2.cells) <= {0x00, 0x01, 0xFF}')
+        check(resp.model_version == "compact/test", resp.model_version)
 
         parsed = unary("/pace.v1.Language/ParseInstruction", language_pb2.ParseInstructionRequest(text="hairpin left 30"),
                        language_pb2.ParseInstructionResponse)
-        assert parsed.instructions[0].direction == common_pb2.DIRECTION_LEFT
-        assert parsed.instructions[0].severity == 1
+        check(parsed.instructions[0].direction == common_pb2.DIRECTION_LEFT, "parsed direction")
+        check(parsed.instructions[0].severity == 1, 'parsed.instructions[0].severity == 1')
 
         try:
             unary("/pace.v1.Language/ParseInstruction", language_pb2.ParseInstructionRequest(text="qwzx"),
                   language_pb2.ParseInstructionResponse)
-            raise AssertionError("unparseable text was accepted")
+            raise SystemExit("FAILED: unparseable text was accepted")
         except grpc.RpcError as e:
-            assert e.code() == grpc.StatusCode.INVALID_ARGUMENT, e.code()
+            check(e.code() == grpc.StatusCode.INVALID_ARGUMENT, e.code())
         print("python client smoke: 3 checks passed")
     finally:
         proc.terminate()
         rc = proc.wait(timeout=30)
-    assert rc == 0, f"pace-server exited {rc} on SIGTERM"
+    check(rc == 0, f"pace-server exited {rc} on SIGTERM")
 
 
 if __name__ == "__main__":

@@ -228,34 +228,58 @@ TEST(ServerTest, BadInputsGetInvalidArgumentAndTheServerKeepsServing) {
             static_cast<long long>(cases.size()));
 }
 
-TEST(ServerTest, DeadlineExceeded) {
-  auto server = StartReady();
+// The server, not only the client library, honours the caller's deadline: the request sits in a batch that
+// waits 1 s to fill, its 200 ms deadline passes there, and the batcher answers it without computing it.
+// (A 0 ms deadline would be answered by the client library alone and prove nothing about the server.)
+TEST(ServerTest, DeadlineExceededInTheQueueIsAnsweredWithoutComputing) {
+  ServerConfig c = TestConfig();
+  c.max_queue_delay_ms = 1000;
+  auto server = StartReady(c);
   ASSERT_NE(server, nullptr);
   v1::ForecastResponse resp;
   grpc::Status s =
-      CallForecast(server->port(), Request(0, Direction::kRight), &resp, std::chrono::milliseconds(0));
+      CallForecast(server->port(), Request(0, Direction::kRight), &resp, std::chrono::milliseconds(200));
   EXPECT_EQ(s.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  // The server's own answer follows when the batch fires (by 1 s): counted as expired, never computed.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (server->metrics().RequestCount("Forecast", StatusCode::kDeadlineExceeded) == 0 &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(server->metrics().RequestCount("Forecast", StatusCode::kDeadlineExceeded), 1);
+  EXPECT_EQ(server->metrics().RequestCount("Forecast", StatusCode::kOk), 0);
+  const std::string text = server->metrics().RenderPrometheus();
+  EXPECT_NE(text.find("pace_rejected_total{reason=\"deadline_exceeded\"} 1"), std::string::npos) << text;
 }
 
-TEST(ServerTest, OverloadGivesResourceExhaustedQuickly) {
+// "Quickly" means before any computation could have answered it: the one queue slot and the worker are held
+// by requests whose batch cannot run (the first batch waits on a 1 s fill delay with max batch 8), so a
+// refusal can only be the queue's own immediate answer.
+TEST(ServerTest, OverloadGivesResourceExhaustedWithoutWaitingForTheQueue) {
   ServerConfig c = TestConfig();
-  c.max_batch_size = 1;
+  c.max_batch_size = 8;
   c.queue_capacity = 1;
-  c.max_queue_delay_ms = 0;
+  c.max_queue_delay_ms = 1000;
+  c.inference_workers = 1;
   auto server = StartReady(c);
   ASSERT_NE(server, nullptr);
-  // 24 concurrent callers against a queue of one: most must be refused, and refused fast.
+  // 24 concurrent callers against a queue of one: most must be refused, each well inside the 1 s that the
+  // first batch waits to fill (a refusal that waited for the queue would take at least that).
   std::atomic<int> ok{0}, exhausted{0}, other{0};
+  std::atomic<int> slow_refusals{0};
   std::vector<std::thread> threads;
   for (int i = 0; i < 24; ++i) {
     threads.emplace_back([&] {
       v1::ForecastResponse resp;
+      const auto t0 = std::chrono::steady_clock::now();
       grpc::Status s = CallForecast(server->port(), Request(0, Direction::kRight), &resp);
+      const auto waited = std::chrono::steady_clock::now() - t0;
       if (s.ok()) {
         ++ok;
       } else if (s.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED &&
                  s.error_message().find("server overloaded") != std::string::npos) {
         ++exhausted;
+        if (waited >= std::chrono::milliseconds(900)) ++slow_refusals;
       } else {
         ++other;
       }
@@ -265,13 +289,17 @@ TEST(ServerTest, OverloadGivesResourceExhaustedQuickly) {
   EXPECT_GE(ok.load(), 1);
   EXPECT_GE(exhausted.load(), 1);
   EXPECT_EQ(other.load(), 0);
+  EXPECT_EQ(slow_refusals.load(), 0) << "a refusal waited as long as the batch fill delay";
   v1::ForecastResponse resp;
   EXPECT_TRUE(CallForecast(server->port(), Request(0, Direction::kRight), &resp).ok());  // still serving
 }
 
 TEST(ServerTest, ShutdownDrainsInFlightCalls) {
+  // The calls sit in a batch that waits 1 s to fill, longer than the 0.5 s grace: only the batcher's drain
+  // (fire at once on shutdown) answers them in time; without it they would be cancelled at the grace.
   ServerConfig c = TestConfig();
-  c.max_queue_delay_ms = 200;  // calls sit in the batcher when Shutdown starts
+  c.max_queue_delay_ms = 1000;
+  c.shutdown_grace_s = 0.5;
   auto server = StartReady(c);
   ASSERT_NE(server, nullptr);
   const int port = server->port();
@@ -292,10 +320,14 @@ TEST(ServerTest, ShutdownDrainsInFlightCalls) {
       }
     });
   }
-  // Wait until all four are queued in the server, then shut down while they wait for their batch.
-  while (server->metrics().RenderPrometheus().find("pace_queue_depth 4") == std::string::npos) {
-    std::this_thread::yield();
+  // Wait (with a deadline) until all four are queued in the server, then shut down while they wait.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  bool queued = false;
+  while (!(queued = server->metrics().RenderPrometheus().find("pace_queue_depth 4") != std::string::npos) &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
+  EXPECT_TRUE(queued) << "the four calls never reached the queue";  // shut down anyway: the calls end
   server->Shutdown();
   for (auto& t : threads) t.join();
   EXPECT_EQ(ok.load(), 4);
