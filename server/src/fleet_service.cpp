@@ -310,7 +310,7 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
                std::vector<std::string> tag = {}) {
     if (const v1::FleetMessage* m = queue_.Push(std::move(msg), coalesce, priority, std::move(tag))) {
       StartWrite(m);
-    } else if (queue_.refused() > 0) {
+    } else if (queue_.counts().refused > 0) {
       Drop("not reading its stream (" + std::to_string(kMaxWaiting) + " messages waiting)");
     }
   }

@@ -82,7 +82,7 @@ TEST(FleetWriteQueueTest, AFullQueueDropsTheOldestWaitingMessage) {
   q.Push("e1");
   q.Push("e2");
   q.Push("e3");  // full (e1, e2): e1 goes
-  EXPECT_EQ(q.dropped(), 1u);
+  EXPECT_EQ(q.counts().dropped, 1u);
   std::vector<std::string> order;
   for (Queue::Done d = q.WriteDone(true, -1); d.next; d = q.WriteDone(true, -1)) order.push_back(*d.next);
   EXPECT_EQ(order, (std::vector<std::string>{"e2", "e3"}));
@@ -91,19 +91,19 @@ TEST(FleetWriteQueueTest, AFullQueueDropsTheOldestWaitingMessage) {
 TEST(FleetWriteQueueTest, AFullRefusingQueueKeepsWhatWaitsAndCountsTheRefusal) {
   Queue q(Queue::Options{2, Queue::WhenFull::kRefuse});
   ASSERT_NE(q.Push("e0"), nullptr);  // in flight, not counted
-  EXPECT_TRUE(q.writing());
+  EXPECT_TRUE(q.write_started().has_value());
   q.Push("e1");
   q.Push("e2");
   EXPECT_EQ(q.Push("e3"), nullptr);  // full (e1, e2): e3 is refused, e1 stays
-  EXPECT_EQ(q.refused(), 1u);
-  EXPECT_EQ(q.dropped(), 0u);
-  EXPECT_EQ(q.waiting(), 2u);
+  EXPECT_EQ(q.counts().refused, 1u);
+  EXPECT_EQ(q.counts().dropped, 0u);
+  EXPECT_EQ(q.counts().waiting, 2u);
   EXPECT_EQ(q.Push("e1-newer", 0), nullptr);  // still full
-  EXPECT_EQ(q.refused(), 2u);
+  EXPECT_EQ(q.counts().refused, 2u);
   std::vector<std::string> order;
   for (Queue::Done d = q.WriteDone(true, -1); d.next; d = q.WriteDone(true, -1)) order.push_back(*d.next);
   EXPECT_EQ(order, (std::vector<std::string>{"e1", "e2"}));
-  EXPECT_FALSE(q.writing());
+  EXPECT_FALSE(q.write_started().has_value());
 }
 
 }  // namespace

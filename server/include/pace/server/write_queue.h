@@ -113,22 +113,14 @@ class WriteQueue {
     std::lock_guard<std::mutex> lock(mu_);
     return finish_requested_;
   }
-  size_t dropped() const {
+  struct Counts {
+    size_t waiting = 0;  // messages waiting now (the one in flight not counted)
+    size_t dropped = 0;  // oldest messages dropped by a full kDropOldest queue
+    size_t refused = 0;  // new messages refused by a full kRefuse queue
+  };
+  Counts counts() const {
     std::lock_guard<std::mutex> lock(mu_);
-    return dropped_;
-  }
-  size_t refused() const {
-    std::lock_guard<std::mutex> lock(mu_);
-    return refused_;
-  }
-  size_t waiting() const {
-    std::lock_guard<std::mutex> lock(mu_);
-    return waiting_.size();
-  }
-  // True while a write is in flight (started and not yet completed).
-  bool writing() const {
-    std::lock_guard<std::mutex> lock(mu_);
-    return writing_;
+    return Counts{waiting_.size(), dropped_, refused_};
   }
   // When the write in flight was handed out (steady clock); nullopt when none is in flight.
   std::optional<std::chrono::steady_clock::time_point> write_started() const {
