@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include <csignal>
+#include <ctime>
 #include <cstdlib>
 #include <iostream>
 
@@ -127,9 +128,26 @@ int main(int argc, char** argv) {
     std::cerr << "pace-server: " << server.status().ToString() << "\n";
     return 2;
   }
-  int sig = 0;
-  sigwait(&signals, &sig);
-  spdlog::info("received {}", sig == SIGTERM ? "SIGTERM" : "SIGINT");
-  (*server)->Shutdown();
-  return 0;
+  // Wait for SIGTERM/SIGINT, and stop with exit status 3 if the model cannot be loaded (missing, corrupt,
+  // wrong layout): health has never been SERVING, and a process supervisor sees the failure at once
+  // instead of a server that is up and useless.
+  bool load_checked = false;
+  for (;;) {
+    const timespec poll{0, 200 * 1000 * 1000};
+    const int sig = sigtimedwait(&signals, nullptr, &poll);
+    if (sig == SIGTERM || sig == SIGINT) {
+      spdlog::info("received {}", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+      (*server)->Shutdown();
+      return 0;
+    }
+    if (load_checked) continue;
+    const pace::Status loaded = (*server)->WaitUntilReady(std::chrono::seconds(0));
+    if (loaded.code() == pace::StatusCode::kDeadlineExceeded) continue;  // still loading
+    load_checked = true;
+    if (!loaded.ok()) {
+      std::cerr << "pace-server: the model cannot be loaded: " << loaded.ToString() << "\n";
+      (*server)->Shutdown();
+      return 3;
+    }
+  }
 }

@@ -22,6 +22,9 @@ struct PaceServer::Impl {};
 PaceServer::PaceServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 PaceServer::~PaceServer() = default;
 void PaceServer::Shutdown() {}
+Status PaceServer::WaitUntilReady(std::chrono::milliseconds) const {
+  return UnavailableError("never started");
+}
 
 StatusOr<std::unique_ptr<PaceServer>> PaceServer::Start(const ServerConfig& config) {
   const Status valid = config.Validate();

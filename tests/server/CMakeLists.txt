@@ -19,6 +19,12 @@ if(PACE_BUILD_MODELS)
                    --proto-dir ${CMAKE_SOURCE_DIR}/proto --work ${CMAKE_CURRENT_BINARY_DIR}/python_client)
   set_tests_properties(python.grpc_client_smoke PROPERTIES FIXTURES_REQUIRED test_model TIMEOUT 180)
 
+  # A model that cannot be loaded stops pace-server with exit status 3 (missing directory, corrupt file).
+  add_test(NAME server.model_fault_smoke
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/model_fault_smoke.sh $<TARGET_FILE:pace-server>
+                   ${CMAKE_BINARY_DIR}/test_model/model ${CMAKE_CURRENT_BINARY_DIR}/model_fault_smoke)
+  set_tests_properties(server.model_fault_smoke PROPERTIES FIXTURES_REQUIRED test_model TIMEOUT 300)
+
   # pace-load's two modes (Forecaster callers, Fleet robots) against a real pace-server.
   add_test(NAME bench.pace_load_smoke
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pace_load_smoke.sh $<TARGET_FILE:pace-server> $<TARGET_FILE:pace-load>
