@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <thread>
 
 #include "../support/fleet_fixture.h"
@@ -224,6 +225,51 @@ TEST(FleetServiceTest, ExpiredInstructionsAreReportedNotLost) {
     expired = e.type() == v1::FLEET_EVENT_TYPE_INSTRUCTION_EXPIRED && e.instruction_id() == "short-lived";
   }
   EXPECT_TRUE(expired);
+  wctx.TryCancel();
+  watch->Finish();
+}
+
+// A robot clock an hour ahead or behind changes nothing: the server ages observations and expires notes
+// by its own clock (an observation's stamp_unix_ns is the robot's, and only the robot reads it back). Each
+// robot gets its forecasts, and a 1 s note expires for both, neither at once nor never.
+TEST(FleetServiceTest, RobotClocksAheadOrBehindChangeNothing) {
+  Env env;
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  TestRobot ahead(server->port(), "r1", "t1"), behind(server->port(), "r2", "t2");
+  ASSERT_TRUE(ahead.WaitFor(IsWelcome()));
+  ASSERT_TRUE(behind.WaitFor(IsWelcome()));
+  const int64_t now_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::system_clock::now().time_since_epoch())
+                             .count();
+  const int64_t hour_ns = 3600LL * 1000 * 1000 * 1000;
+  for (auto [robot, stamp] : {std::pair{&ahead, now_ns + hour_ns}, std::pair{&behind, now_ns - hour_ns}}) {
+    v1::RobotMessage m = Observation(1, 0.0);
+    m.mutable_observation()->set_stamp_unix_ns(stamp);
+    ASSERT_TRUE(robot->Write(m));
+    EXPECT_TRUE(robot->WaitFor([](const v1::FleetMessage& f) {
+      return f.has_forecast() && f.forecast().observation_sequence() == 1u;
+    }));
+  }
+  auto stub = Stub(server->port());
+  grpc::ClientContext wctx;
+  wctx.AddMetadata("authorization", "Bearer sup");
+  wctx.set_deadline(std::chrono::system_clock::now() + kWait);
+  auto watch = stub->WatchFleet(&wctx, {});
+  v1::SendInstructionResponse resp;
+  const auto sent = std::chrono::steady_clock::now();
+  ASSERT_TRUE(Send(server->port(), "sup", {"r1", "r2"}, "left in 30 m", "skewed", &resp, /*ttl=*/1.0).ok());
+  EXPECT_TRUE(ahead.WaitFor(HasInstruction("skewed")));
+  EXPECT_TRUE(behind.WaitFor(HasInstruction("skewed")));
+  std::set<std::string> expired;
+  v1::FleetEvent e;
+  while (expired.size() < 2 && watch->Read(&e)) {
+    if (e.type() == v1::FLEET_EVENT_TYPE_INSTRUCTION_EXPIRED && e.instruction_id() == "skewed") {
+      expired.insert(e.robot_id());
+    }
+  }
+  EXPECT_EQ(expired, (std::set<std::string>{"r1", "r2"}));
+  EXPECT_GE(std::chrono::steady_clock::now() - sent, std::chrono::milliseconds(1000)) << "expired early";
   wctx.TryCancel();
   watch->Finish();
 }
