@@ -23,6 +23,9 @@ std::string Trim(const std::string& s) {
   return s.substr(a, b - a + 1);
 }
 
+constexpr double kMaxResolutionM = 100.0;
+constexpr double kMaxOriginM = 1e6;
+
 bool ParseDouble(const std::string& s, double* out) {
   if (s.empty()) return false;
   char* end = nullptr;
@@ -58,8 +61,9 @@ StatusOr<RosMapYaml> ParseMapYaml(const std::string& text, const std::string& so
       if (value.empty()) return InvalidArgumentError(where + ": image is empty");
       y.image = value;
     } else if (key == "resolution") {
-      if (!ParseDouble(value, &d) || d <= 0)
-        return InvalidArgumentError(where + ": resolution must be a number > 0");
+      if (!ParseDouble(value, &d) || d <= 0 || d > kMaxResolutionM)
+        return InvalidArgumentError(where +
+                                    ": resolution must be a number > 0 and <= 100 (metres per pixel)");
       y.resolution = d;
     } else if (key == "origin") {
       if (value.size() < 2 || value.front() != '[' || value.back() != ']') {
@@ -74,6 +78,13 @@ StatusOr<RosMapYaml> ParseMapYaml(const std::string& text, const std::string& so
         y.origin[k++] = d;
       }
       if (k != 3) return InvalidArgumentError(where + ": origin must have 3 numbers [x, y, yaw]");
+      // Far from its origin a map's coordinates lose the precision the wall tracing needs (a fuzzed
+      // origin of -2e33 m left no outer boundary); no robot map is a thousand kilometres from its origin.
+      if (std::abs(y.origin[0]) > kMaxOriginM || std::abs(y.origin[1]) > kMaxOriginM) {
+        return InvalidArgumentError(where + ": origin x and y must be within +-1e6 m");
+      }
+      if (std::abs(y.origin[2]) > 1000.0)
+        return InvalidArgumentError(where + ": origin yaw must be within +-1000 rad");
     } else if (key == "negate") {
       if (value != "0" && value != "1") return InvalidArgumentError(where + ": negate must be 0 or 1");
       y.negate = value == "1";

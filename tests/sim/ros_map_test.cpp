@@ -37,6 +37,18 @@ TEST(RosMapTest, BadYamlNamesTheLine) {
   EXPECT_NE(missing.status().message().find("missing key \"occupied_thresh\""), std::string::npos);
   auto res = ParseMapYaml("resolution: -3\n", "m.yaml");
   EXPECT_NE(res.status().message().find("m.yaml:1: resolution must be a number > 0"), std::string::npos);
+  // Found by the ros_map fuzz target: an origin 2e33 m away was accepted and the import then failed with
+  // INTERNAL ("no outer boundary"). Far origins and coarse resolutions are refused where they are read.
+  auto far = ParseMapYaml(
+      "image: a.pgm\nresolution: 0.5\norigin: [-2222222222222222222222222222222221.0, -2.0, 0.0]\n",
+      "m.yaml");
+  ASSERT_FALSE(far.ok());
+  EXPECT_EQ(far.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(far.status().message().find("m.yaml:3: origin x and y must be within +-1e6 m"), std::string::npos)
+      << far.status().message();
+  auto coarse = ParseMapYaml("resolution: 1e9\n", "m.yaml");
+  EXPECT_NE(coarse.status().message().find("m.yaml:1: resolution must be a number > 0 and <= 100"),
+            std::string::npos);
   auto garbage = ParseMapYaml("just words\n", "m.yaml");
   EXPECT_NE(garbage.status().message().find("m.yaml:1: expected \"key: value\""), std::string::npos);
 }
