@@ -21,6 +21,9 @@ Status ServerConfig::Validate() const {
   PACE_RETURN_IF_ERROR(CheckInRange("shutdown_grace_s", shutdown_grace_s, 0.0, 600.0));
   if (fleet_db_path.empty())
     return InvalidArgumentError("fleet_db_path is empty (use \":memory:\" for none)");
+  if (fleet_db_max_bytes != 0) {
+    PACE_RETURN_IF_ERROR(CheckCount("fleet_db_max_bytes", fleet_db_max_bytes, 64 * 1024, 1LL << 50));
+  }
   if (!fleet_redis.empty()) {
     PACE_RETURN_IF_ERROR(ParseHostPort("fleet_redis", fleet_redis).status());
     if (fleet_redis_prefix.empty()) return InvalidArgumentError("fleet_redis_prefix is empty");

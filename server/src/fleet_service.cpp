@@ -772,7 +772,8 @@ StatusOr<std::unique_ptr<FleetService>> FleetService::Create(const FleetDeps& de
   PACE_ASSIGN_OR_RETURN(AuthTable auth, AuthTable::Load(deps.config.auth_file));
   std::unique_ptr<FleetStore> store;
   if (deps.config.fleet_redis.empty()) {
-    PACE_ASSIGN_OR_RETURN(store, OpenSqliteFleetStore(deps.config.fleet_db_path));
+    PACE_ASSIGN_OR_RETURN(store, OpenSqliteFleetStore(deps.config.fleet_db_path,
+                                                      SqliteStoreOptions{deps.config.fleet_db_max_bytes}));
   } else {
     RedisStoreConfig rc;
     rc.address = deps.config.fleet_redis;

@@ -68,7 +68,7 @@ class SqliteFleetStore final : public FleetStore {
   explicit SqliteFleetStore(sqlite3* db) : db_(db) {}
   ~SqliteFleetStore() override { sqlite3_close(db_); }
 
-  Status Init();
+  Status Init(int64_t max_bytes);
   Status SaveNote(const TrackedNote& note) override;
   StatusOr<std::optional<TrackedNote>> LoadNote(const std::string& instruction_id,
                                                 const std::string& robot_id) override;
@@ -87,7 +87,8 @@ class SqliteFleetStore final : public FleetStore {
 
 }  // namespace
 
-StatusOr<std::unique_ptr<FleetStore>> OpenSqliteFleetStore(const std::string& path) {
+StatusOr<std::unique_ptr<FleetStore>> OpenSqliteFleetStore(const std::string& path,
+                                                           const SqliteStoreOptions& options) {
   sqlite3* db = nullptr;
   if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
                       nullptr) != SQLITE_OK) {
@@ -97,13 +98,13 @@ StatusOr<std::unique_ptr<FleetStore>> OpenSqliteFleetStore(const std::string& pa
     return s;
   }
   auto store = std::make_unique<SqliteFleetStore>(db);
-  PACE_RETURN_IF_ERROR(store->Init().WithPrefix("fleet_db_path \"" + path + "\""));
+  PACE_RETURN_IF_ERROR(store->Init(options.max_bytes).WithPrefix("fleet_db_path \"" + path + "\""));
   return std::unique_ptr<FleetStore>(std::move(store));
 }
 
 namespace {
 
-Status SqliteFleetStore::Init() {
+Status SqliteFleetStore::Init(int64_t max_bytes) {
   sqlite3_busy_timeout(db_, 5000);
   // WAL keeps a writer from blocking readers; synchronous=NORMAL is durable across process crashes in WAL
   // mode (an OS crash may lose the last transactions), enough for a fleet of robots at 5 Hz.
@@ -117,6 +118,15 @@ Status SqliteFleetStore::Init() {
       " actor TEXT, action TEXT, instruction_id TEXT, robot_id TEXT, outcome TEXT, detail TEXT);"
       "CREATE TABLE IF NOT EXISTS estop (robot_id TEXT PRIMARY KEY, engaged INTEGER, reason TEXT,"
       " revision INTEGER NOT NULL DEFAULT 0);"));
+  if (max_bytes > 0) {
+    int64_t page_size = 0;
+    {
+      Stmt q(db_, "PRAGMA page_size");
+      if (q.ok() && sqlite3_step(q.get()) == SQLITE_ROW) page_size = sqlite3_column_int64(q.get(), 0);
+    }
+    if (page_size <= 0) return InternalError("cannot read the page size");
+    PACE_RETURN_IF_ERROR(Exec("PRAGMA max_page_count = " + std::to_string(max_bytes / page_size) + ";"));
+  }
   // Databases from before revisions: add the column (existing rows get revision 0).
   for (const char* table : {"notes", "estop"}) {
     PACE_ASSIGN_OR_RETURN(bool has, HasColumn(table, "revision"));

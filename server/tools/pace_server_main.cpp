@@ -3,8 +3,8 @@
 #include <CLI/CLI.hpp>
 
 #include <csignal>
-#include <ctime>
 #include <cstdlib>
+#include <ctime>
 #include <iostream>
 
 #include "pace/core/config.h"
@@ -52,6 +52,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--fleet-db", config.fleet_db_path,
                  "SQLite file for instructions and the audit log (:memory: = none)")
+      ->capture_default_str();
+  app.add_option("--fleet-db-max-bytes", config.fleet_db_max_bytes,
+                 "largest size of the --fleet-db file (writes beyond fail as on a full disk); 0 = no limit")
       ->capture_default_str();
   app.add_option("--fleet-redis", config.fleet_redis,
                  "Redis HOST:PORT for the fleet's notes, audit and stops instead of --fleet-db");

@@ -402,6 +402,56 @@ TEST(FleetServiceTest, WithRedisAcceptedInstructionsSurviveAServerRestartAndARed
   EXPECT_EQ(sends, 1);
 }
 
+// The SQLite store on a full disk, made real by a size limit (SQLite answers "database or disk is full"
+// exactly as when the disk is): the same policy as with Redis down. Notes are accepted until the file is
+// full, then REJECTED with the store's message; an emergency stop still reaches the robot at once and the
+// answer says it was not recorded; forecasts go on.
+TEST(FleetServiceTest, WithAFullDatabaseNotesAreRejectedAndEmergencyStopsStillReachTheRobots) {
+  Env env;
+  env.config.fleet_db_max_bytes = 64 * 1024;
+  env.config.max_active_notes_per_robot = 1000;
+  auto server = StartReady(env.config);
+  ASSERT_TRUE(server);
+  TestRobot r1(server->port(), "r1", "t1");
+  ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+  v1::SendInstructionResponse resp;
+  int accepted = 0;
+  std::string rejected;
+  for (int i = 0; i < 1000 && rejected.empty(); ++i) {
+    resp.Clear();
+    ASSERT_TRUE(Send(server->port(), "sup", {"r1"}, "sharp left in 40 m then right in 60 m", "", &resp).ok());
+    ASSERT_EQ(resp.results_size(), 1);
+    if (resp.results(0).state() == v1::DELIVERY_STATE_ACCEPTED) {
+      ++accepted;
+    } else {
+      EXPECT_EQ(resp.results(0).state(), v1::DELIVERY_STATE_REJECTED);
+      rejected = resp.results(0).message();
+    }
+  }
+  EXPECT_GT(accepted, 10) << "the limit leaves room for some notes";
+  EXPECT_NE(rejected.find("full"), std::string::npos) << "rejected with \"" << rejected << "\"";
+  // The rejected note never reaches the robot.
+  EXPECT_FALSE(r1.SawInstruction(resp.instruction_id()));
+  auto stub = Stub(server->port());
+  grpc::ClientContext ctx;
+  ctx.AddMetadata("authorization", "Bearer sup");
+  v1::EmergencyStopRequest req;
+  req.set_engage(true);
+  req.set_all_robots(true);
+  // A reason long enough to need new pages (a short row could still fit in a page the rejected notes left
+  // free, and would be recorded).
+  req.set_reason("disk full " + std::string(20000, '.'));
+  v1::EmergencyStopResponse stop;
+  ASSERT_TRUE(stub->EmergencyStop(&ctx, req, &stop).ok());
+  ASSERT_TRUE(r1.WaitFor(
+      [](const v1::FleetMessage& m) { return m.has_emergency_stop() && m.emergency_stop().engaged(); }));
+  auto error = ctx.GetServerTrailingMetadata().find("pace-store-error");
+  ASSERT_NE(error, ctx.GetServerTrailingMetadata().end());
+  EXPECT_NE(std::string(error->second.data(), error->second.size()).find("full"), std::string::npos);
+  ASSERT_TRUE(r1.Write(Observation(1, 0.0)));
+  ASSERT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) { return m.has_forecast(); }));
+}
+
 TEST(FleetServiceTest, WithRedisDownInstructionsAreRejectedAndEmergencyStopsStillReachTheRobots) {
   Env env;
   testing::RedisServer redis(PACE_REDIS_SERVER, env.dir);

@@ -45,7 +45,8 @@ struct ServerConfig {
   // The Fleet service (server/README.md, "Fleet").
   std::string auth_file;  // JSON robot + supervisor tokens; empty = no auth (loopback use)
   std::string fleet_db_path =
-      "pace-fleet.db";                   // SQLite file for instructions and audit; ":memory:" = not kept
+      "pace-fleet.db";             // SQLite file for instructions and audit; ":memory:" = not kept
+  int64_t fleet_db_max_bytes = 0;  // the SQLite file's largest size; 0 = no limit (sqlite_fleet_store.h)
   double max_instruction_ttl_s = 600.0;  // SendInstruction ttl_s above this is refused
   double max_observation_age_s = 1.0;    // observations older than this when inference starts are skipped
   // A robot stream whose write has waited this long (the robot stopped reading, so it would not hear an

@@ -8,11 +8,15 @@
 // that returned survives a crash of the process; a crash of the machine may lose the last transactions.
 // A database written before notes and stops had revisions is upgraded in place (revision 0).
 //
+// With max_bytes the database cannot grow past that size (SQLite's max_page_count): a write that would
+// fails as on a full disk ("database or disk is full"), so a runaway audit log cannot fill the machine.
+//
 //   StatusOr<std::unique_ptr<FleetStore>> store = OpenSqliteFleetStore("pace-fleet.db");
 //
 // Threading: all methods are serialised by an internal mutex.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -21,7 +25,12 @@
 
 namespace pace::server {
 
+struct SqliteStoreOptions {
+  int64_t max_bytes = 0;  // 0 = no limit; else the database's largest size (rounded down to whole pages)
+};
+
 // UNAVAILABLE naming fleet_db_path when the file cannot be opened.
-StatusOr<std::unique_ptr<FleetStore>> OpenSqliteFleetStore(const std::string& path);
+StatusOr<std::unique_ptr<FleetStore>> OpenSqliteFleetStore(const std::string& path,
+                                                           const SqliteStoreOptions& options = {});
 
 }  // namespace pace::server
