@@ -13,9 +13,7 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
-#include <signal.h>
 #include <sys/socket.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -23,12 +21,13 @@
 #include <thread>
 #include <vector>
 
+#include "child_process.h"
+
 namespace pace::testing {
 
 class RedisServer {
  public:
   RedisServer(std::string binary, std::string dir) : binary_(std::move(binary)), dir_(std::move(dir)) {}
-  ~RedisServer() { Kill(); }
 
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   int port() const { return port_; }
@@ -37,37 +36,25 @@ class RedisServer {
   std::string Start() {
     if (binary_.empty())
       return "redis-server was not found at configure time (scripts/setup-deps.sh installs it)";
-    if (port_ == 0) port_ = FreePort();
+    if (port_ == 0) port_ = FreeLoopbackPort();
     if (port_ == 0) return "no free loopback port";
     const std::string port = std::to_string(port_);
     std::vector<std::string> args = {
         binary_, "--port",       port,  "--bind",        "127.0.0.1",        "--dir",
         dir_,    "--appendonly", "yes", "--appendfsync", "everysec",         "--save",
         "",      "--daemonize",  "no",  "--logfile",     dir_ + "/redis.log"};
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      std::vector<char*> argv;
-      for (std::string& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      ::execv(argv[0], argv.data());
-      ::_exit(127);
-    }
-    if (pid_ < 0) return "fork failed";
+    if (std::string why = process_.Start(args); !why.empty()) return why;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
     while (std::chrono::steady_clock::now() < deadline) {
       if (Pong()) return "";
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return "redis-server exited at start (see " + dir_ + "/redis.log)";
-      }
+      if (!process_.Running()) return "redis-server exited at start (see " + dir_ + "/redis.log)";
       std::this_thread::sleep_for(std::chrono::milliseconds(10));  // polling for the server to listen
     }
     return "redis-server did not answer PING within 20 s";
   }
 
-  void Kill() { Signal(SIGKILL); }
-  void Stop() { Signal(SIGTERM); }
+  void Kill() { process_.Kill(); }
+  void Stop() { process_.Stop(); }
 
   // True when the server answers PING on its port.
   bool Pong() const {
@@ -89,34 +76,10 @@ class RedisServer {
   }
 
  private:
-  void Signal(int sig) {
-    if (pid_ <= 0) return;
-    ::kill(pid_, sig);
-    int status = 0;
-    ::waitpid(pid_, &status, 0);
-    pid_ = -1;
-  }
-
-  static int FreePort() {
-    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-    if (fd < 0) return 0;
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof a;
-    int port = 0;
-    if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
-        ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
-      port = ntohs(a.sin_port);
-    }
-    ::close(fd);
-    return port;
-  }
-
   std::string binary_;
   std::string dir_;
   int port_ = 0;
-  pid_t pid_ = -1;
+  ChildProcess process_;
 };
 
 }  // namespace pace::testing
