@@ -53,6 +53,11 @@ if(PACE_BUILD_MODELS)
   pace_add_test(fleet_service_test SOURCES fleet_service_test.cpp LIBS pace::server pace::proto SQLite::SQLite3
                 PROPERTIES FIXTURES_REQUIRED test_model)
   target_compile_definitions(fleet_service_test PRIVATE PACE_REDIS_SERVER="${PACE_REDIS_SERVER}")
+  # pace-server SIGKILLed during delivery and a batch, restarted on the same database.
+  pace_add_test(server_kill_test SOURCES server_kill_test.cpp LIBS pace::server pace::proto
+                PROPERTIES FIXTURES_REQUIRED test_model TIMEOUT 300)
+  target_compile_definitions(server_kill_test PRIVATE PACE_SERVER_BIN="$<TARGET_FILE:pace-server>")
+  add_dependencies(server_kill_test pace-server)
   # Hostile clients (server/README.md, "Hostile clients"); prints the good robot's forecast p50/p99.
   pace_add_test(hostile_client_test SOURCES hostile_client_test.cpp LIBS pace::server pace::proto
                 PROPERTIES FIXTURES_REQUIRED test_model TIMEOUT 300)

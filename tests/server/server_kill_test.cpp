@@ -1,0 +1,175 @@
+// pace-server killed with SIGKILL while instructions are being sent and a robot's forecasts are in the
+// batcher, then started again on the same database (bench/results/reliability.md, "Faults injected").
+// Every note SendInstruction answered ACCEPTED must reach the robot after it reconnects, once each; a note
+// whose answer was lost with the server is asked about again by its id, and its answer must match what the
+// robot gets. Every wait has a deadline.
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "../support/child_process.h"
+#include "../support/fleet_fixture.h"
+#include "pace/v1/fleet.grpc.pb.h"
+
+namespace pace::server {
+namespace {
+
+using namespace fleet_test;  // NOLINT(build/namespaces): the fixture is this file's vocabulary
+
+// pace-server as its own process, on a fixed port so that robots can come back to the same address.
+class ServerProcess {
+ public:
+  ServerProcess(const Env& env, int port) : env_(env), port_(port) {}
+  // Starts it and waits until the Fleet service answers the supervisor. "" or why not.
+  std::string Start() {
+    std::string why = process_.Start(
+        {PACE_SERVER_BIN, "--listen", "127.0.0.1:" + std::to_string(port_), "--metrics-listen", "", "--model",
+         env_.config.model_path, "--auth-file", env_.config.auth_file, "--fleet-db",
+         env_.config.fleet_db_path, "--max-active-notes", "1000", "--threads", "1"},
+        env_.dir + "/server.log");
+    if (!why.empty()) return why;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (!process_.Running()) return "pace-server exited at start (see " + env_.dir + "/server.log)";
+      auto stub = Stub(port_);
+      grpc::ClientContext ctx;
+      ctx.AddMetadata("authorization", "Bearer sup");
+      ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(2));
+      v1::ListRobotsResponse list;
+      if (stub->ListRobots(&ctx, {}, &list).ok()) return "";
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return "pace-server did not answer within 120 s";
+  }
+  void Kill() { process_.Kill(); }
+
+ private:
+  const Env& env_;
+  const int port_;
+  testing::ChildProcess process_;
+};
+
+// SendInstruction with a caller-chosen id and a short deadline. The state, or UNAVAILABLE /
+// DEADLINE_EXCEEDED as DELIVERY_STATE_UNSPECIFIED when the server did not answer.
+v1::DeliveryState SendNote(int port, const std::string& id) {
+  auto stub = Stub(port);
+  grpc::ClientContext ctx;
+  ctx.AddMetadata("authorization", "Bearer sup");
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  v1::SendInstructionRequest req;
+  req.add_robot_ids("r1");
+  req.set_text("left in 40 m");
+  req.set_instruction_id(id);
+  req.set_ttl_s(600);
+  v1::SendInstructionResponse resp;
+  if (!stub->SendInstruction(&ctx, req, &resp).ok() || resp.results_size() != 1) {
+    return v1::DELIVERY_STATE_UNSPECIFIED;
+  }
+  return resp.results(0).state();
+}
+
+// The ids in the robot's newest instruction list, with their repeat count.
+std::map<std::string, int> LatestList(TestRobot* robot) {
+  std::map<std::string, int> ids;
+  robot->Count([&](const v1::FleetMessage& m) {
+    if (!m.has_instructions()) return false;
+    ids.clear();
+    for (const auto& a : m.instructions().instructions()) ++ids[a.instruction_id()];
+    return false;
+  });
+  return ids;
+}
+
+TEST(ServerKillTest, AcceptedNotesSurviveASigkillDuringDeliveryAndABatchAndArriveOnceEach) {
+  Env env;
+  const int port = testing::FreeLoopbackPort();
+  ASSERT_NE(port, 0);
+  ServerProcess server(env, port);
+  ASSERT_EQ(server.Start(), "");
+
+  std::set<std::string> accepted;  // answered ACCEPTED
+  std::vector<std::string> unanswered;
+  {
+    TestRobot r1(port, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
+    ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+    // Forecasts in flight: the robot streams at 20 Hz while the notes go out.
+    std::atomic<bool> stop{false};
+    std::thread stream([&] {
+      for (uint64_t s = 1; !stop.load(); ++s) {
+        if (!r1.Write(Observation(s, 0.0))) return;
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+    });
+    EXPECT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) { return m.has_forecast(); }));
+    // Notes one after another; the server is killed after the 40th answer, while later ones are on the way.
+    std::thread killer;
+    for (int i = 0; i < 200; ++i) {
+      const std::string id = "n-" + std::to_string(i);
+      if (i == 40) {
+        killer = std::thread([&] {
+          std::this_thread::sleep_for(std::chrono::milliseconds(30));
+          server.Kill();
+        });
+      }
+      const v1::DeliveryState s = SendNote(port, id);
+      if (s == v1::DELIVERY_STATE_ACCEPTED) {
+        accepted.insert(id);
+      } else {
+        EXPECT_EQ(s, v1::DELIVERY_STATE_UNSPECIFIED) << id;
+        unanswered.push_back(id);
+        if (unanswered.size() >= 5) break;  // the server is gone
+      }
+    }
+    if (killer.joinable()) killer.join();
+    stop.store(true);
+    stream.join();
+  }
+  ASSERT_GE(accepted.size(), 40u);
+  ASSERT_FALSE(unanswered.empty()) << "the kill came after every note: nothing was in flight";
+
+  ASSERT_EQ(server.Start(), "");
+  // A note whose answer was lost: asking again by its id gives its state (stored before the kill: ACCEPTED
+  // or DELIVERED; not stored: accepted now), never a second copy.
+  for (const std::string& id : unanswered) {
+    const v1::DeliveryState s = SendNote(port, id);
+    EXPECT_TRUE(s == v1::DELIVERY_STATE_ACCEPTED || s == v1::DELIVERY_STATE_DELIVERED) << id << ": " << s;
+    accepted.insert(id);
+  }
+  TestRobot back(port, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
+  ASSERT_TRUE(back.WaitFor(IsWelcome()));
+  // The robot's list: every accepted note, each once, nothing else.
+  const auto has_all = [&](const v1::FleetMessage& m) {
+    if (!m.has_instructions()) return false;
+    std::set<std::string> ids;
+    for (const auto& a : m.instructions().instructions()) ids.insert(a.instruction_id());
+    return ids == accepted;
+  };
+  EXPECT_TRUE(back.WaitFor(has_all)) << "the reconnected robot never got exactly the accepted notes";
+  for (const auto& [id, n] : LatestList(&back)) {
+    EXPECT_EQ(n, 1) << id << " is in the list " << n << " times";
+    EXPECT_TRUE(accepted.count(id)) << id << " was never accepted";
+  }
+  std::printf(
+      "server kill: %zu notes accepted before the kill, %zu unanswered and asked again; all %zu "
+      "reached the robot after the restart, once each\n",
+      accepted.size() - unanswered.size(), unanswered.size(), accepted.size());
+  // Forecasts work again once the model has loaded (until then observations are answered UNAVAILABLE).
+  bool forecast = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  for (uint64_t s = 1; !forecast && std::chrono::steady_clock::now() < deadline; ++s) {
+    ASSERT_TRUE(back.Write(Observation(s, 0.0)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    forecast = back.Count([](const v1::FleetMessage& m) { return m.has_forecast(); }) > 0;
+  }
+  EXPECT_TRUE(forecast);
+}
+
+}  // namespace
+}  // namespace pace::server
