@@ -92,20 +92,27 @@ StatusOr<std::unique_ptr<ForecasterRuntime>> ForecasterRuntime::Load(const Runti
   if (meta.is_discarded() || !meta.is_object()) {
     return DataLossError("model: " + meta_path.string() + " is not valid JSON");
   }
+  // Read by type: json::value() throws when a key holds another type, and model.json is outside input.
+  const auto text_of = [&](const char* key, const std::string& otherwise) {
+    return meta.contains(key) && meta[key].is_string() ? meta[key].get<std::string>() : otherwise;
+  };
+  const auto int_of = [](const nlohmann::json& j, const char* key, long long otherwise) {
+    return j.contains(key) && j[key].is_number_integer() ? j[key].get<long long>() : otherwise;
+  };
   ModelInfo info;
-  info.name = meta.value("name", "");
-  info.version = meta.value("version", "");
-  info.model_version = meta.value("model_version", info.name + "/" + info.version);
-  info.parameters = meta.value("parameters", 0LL);
+  info.name = text_of("name", "");
+  info.version = text_of("version", "");
+  info.model_version = text_of("model_version", info.name + "/" + info.version);
+  info.parameters = int_of(meta, "parameters", 0);
   info.metadata_json = meta_text;
   if (info.name.empty() || info.version.empty()) {
     return DataLossError("model: " + meta_path.string() + " lacks name or version");
   }
   const auto& enc = meta.contains("encoding") ? meta["encoding"] : nlohmann::json();
-  if (!enc.is_object() || enc.value("size", -1) != kEncodingSize || enc.value("slots", -1) != kSlots) {
+  if (!enc.is_object() || int_of(enc, "size", -1) != kEncodingSize || int_of(enc, "slots", -1) != kSlots) {
     return FailedPreconditionError(
         "model: " + meta_path.string() + " expects an instruction encoding of size " +
-        (enc.is_object() ? std::to_string(enc.value("size", -1)) : std::string("?")) +
+        (enc.is_object() ? std::to_string(int_of(enc, "size", -1)) : std::string("?")) +
         "; this runtime encodes " + std::to_string(kEncodingSize));
   }
 

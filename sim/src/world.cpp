@@ -189,7 +189,9 @@ StatusOr<World> WorldFromJson(const std::string& text, const std::string& source
   nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) return InvalidArgumentError(source + ": not valid JSON");
   if (!j.is_object()) return InvalidArgumentError(source + ": expected a JSON object");
-  if (j.value("format", std::string()) != "pace.world") {
+  // Checked by type before reading: json::value() throws when the key holds another type (found by the
+  // world fuzz target: {"format": {...}} terminated the process).
+  if (!j.contains("format") || !j["format"].is_string() || j["format"].get<std::string>() != "pace.world") {
     return InvalidArgumentError(source + ": \"format\" must be \"pace.world\"");
   }
   if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != 1) {

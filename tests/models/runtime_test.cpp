@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 
@@ -179,6 +180,17 @@ TEST(RuntimeTest, MissingOrBrokenModelDirectory) {
   EXPECT_EQ(rt.status().code(), StatusCode::kNotFound);
   o.intra_op_threads = 0;
   EXPECT_EQ(ForecasterRuntime::Load(o).status().message(), "intra_op_threads = 0 must be in 1..256");
+  // model.json whose fields have the wrong types: DATA_LOSS naming the file, not an exception.
+  const std::string dir = ::testing::TempDir() + "/wrong-types-model";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/model.json") << R"({"name": {"a": 1}, "version": [3], "parameters": "many"})";
+  o.intra_op_threads = 1;
+  o.model_dir = dir;
+  auto wrong = ForecasterRuntime::Load(o);
+  ASSERT_FALSE(wrong.ok());
+  EXPECT_EQ(wrong.status().code(), StatusCode::kDataLoss);
+  EXPECT_NE(wrong.status().message().find("lacks name or version"), std::string::npos)
+      << wrong.status().message();
 }
 
 TEST(RuntimeTest, TheShippedModelLoadsAndAnswers) {

@@ -70,6 +70,12 @@ TEST(WorldTest, BadWorldFilesGiveClearErrors) {
   ASSERT_FALSE(format.ok());
   EXPECT_NE(format.status().message().find("\"format\" must be \"pace.world\""), std::string::npos);
 
+  // Found by the world fuzz target: a "format" that is not a string threw out of the reader.
+  auto nested = WorldFromJson(R"({"format":{"format":"pace.world","version":1,"name2ed":7}})", "n.json");
+  ASSERT_FALSE(nested.ok());
+  EXPECT_EQ(nested.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(nested.status().message().find("\"format\" must be \"pace.world\""), std::string::npos);
+
   auto point =
       WorldFromJson(R"({"format":"pace.world","version":1,"outer":[[0,0],[1,"a"],[0,1]]})", "p.json");
   ASSERT_FALSE(point.ok());
