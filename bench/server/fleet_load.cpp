@@ -111,7 +111,12 @@ void DriveRobot(const FleetLoadOptions& o, int index, Clock::time_point start, C
   v1::RobotMessage hello;
   hello.mutable_hello()->set_robot_id(robot.id);
   hello.mutable_hello()->set_client_version(std::string("pace-load ") + kVersionString);
-  bool ok = stream->Write(hello);
+  bool ok;
+  {
+    // Under write_mu too: the reader may acknowledge an instruction list before this write has completed.
+    std::lock_guard<std::mutex> lock(write_mu);
+    ok = stream->Write(hello);
+  }
   v1::RobotMessage obs;
   proto::GridToProto(SyntheticLevel1(index), obs.mutable_observation()->mutable_level1());
   const double period_s = 1.0 / o.rate_hz;

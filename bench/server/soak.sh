@@ -89,10 +89,13 @@ cat "${table}"
 rss5="" fds5=""
 for m in $(seq 1 "${minutes}"); do
   start=$(date +%s)
+  load_rc=0
   "${build}/bin/pace-load" --target "127.0.0.1:${port}" --robots "${robots}" --robot-rate "${rate}" \
-    --seconds 50 --auth-file "${out}/auth.json" --label "minute ${m}" > "${out}/load-${m}.txt" 2>&1 || true
+    --seconds 50 --auth-file "${out}/auth.json" --label "minute ${m}" > "${out}/load-${m}.txt" 2>&1 || load_rc=$?
   # The fleet row of pace-load: | run | robots | Hz each | observations/s | forecasts/s | age p50 | age p99 | worst p99 |
-  row=$(grep "^| minute ${m} |" "${out}/load-${m}.txt" | tail -1)
+  # (none when pace-load failed: the minute's figures are "?" and its exit status is noted).
+  row=$(grep "^| minute ${m} |" "${out}/load-${m}.txt" | tail -1 || true)
+  [[ ${load_rc} -eq 0 ]] || echo "soak: minute ${m}: pace-load exited ${load_rc} (see ${out}/load-${m}.txt)" >&2
   fps=$(echo "${row}" | awk -F'|' '{gsub(/ /, "", $6); print $6}')
   p99=$(echo "${row}" | awk -F'|' '{gsub(/ /, "", $8); print $8}')
   worst=$(echo "${row}" | awk -F'|' '{gsub(/ /, "", $9); print $9}')
