@@ -48,7 +48,7 @@ class WriteQueue {
 
   // Queues `msg`; returns it when the caller must start writing it now. `coalesce` != 0 replaces a waiting
   // message with the same key; `tag` comes back in Done::written_tag once the message was written. A
-  // message refused by a full kRefuse queue is dropped and counted in refused().
+  // message refused by a full kRefuse queue is dropped and counted in counts().refused.
   const Msg* Push(Msg msg, int coalesce = 0, bool priority = false, std::vector<std::string> tag = {}) {
     std::lock_guard<std::mutex> lock(mu_);
     if (finish_requested_) return nullptr;
