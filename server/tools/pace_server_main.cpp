@@ -131,26 +131,28 @@ int main(int argc, char** argv) {
     std::cerr << "pace-server: " << server.status().ToString() << "\n";
     return 2;
   }
-  // Wait for SIGTERM/SIGINT, and stop with exit status 3 if the model cannot be loaded (missing, corrupt,
-  // wrong layout): health has never been SERVING, and a process supervisor sees the failure at once
-  // instead of a server that is up and useless.
-  bool load_checked = false;
+  const auto stop = [&](int sig) {
+    spdlog::info("received {}", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    (*server)->Shutdown();
+    return 0;
+  };
+  // While the model loads, wait for its outcome (waking as soon as it is known) and look for a signal
+  // between waits. A model that cannot be loaded (missing, corrupt, wrong layout) stops the process with
+  // exit status 3: health has never been SERVING, and a process supervisor sees the failure at once
+  // instead of a server that is up and useless. Once it is loaded, only a signal ends the process.
   for (;;) {
-    const timespec poll{0, 200 * 1000 * 1000};
-    const int sig = sigtimedwait(&signals, nullptr, &poll);
-    if (sig == SIGTERM || sig == SIGINT) {
-      spdlog::info("received {}", sig == SIGTERM ? "SIGTERM" : "SIGINT");
-      (*server)->Shutdown();
-      return 0;
-    }
-    if (load_checked) continue;
-    const pace::Status loaded = (*server)->WaitUntilReady(std::chrono::seconds(0));
-    if (loaded.code() == pace::StatusCode::kDeadlineExceeded) continue;  // still loading
-    load_checked = true;
-    if (!loaded.ok()) {
+    const pace::Status loaded = (*server)->WaitUntilReady(std::chrono::milliseconds(200));
+    if (loaded.code() != pace::StatusCode::kDeadlineExceeded) {
+      if (loaded.ok()) break;
       std::cerr << "pace-server: the model cannot be loaded: " << loaded.ToString() << "\n";
       (*server)->Shutdown();
       return 3;
     }
+    const timespec no_wait{0, 0};
+    const int sig = sigtimedwait(&signals, nullptr, &no_wait);
+    if (sig == SIGTERM || sig == SIGINT) return stop(sig);
   }
+  int sig = 0;
+  sigwait(&signals, &sig);
+  return stop(sig);
 }
