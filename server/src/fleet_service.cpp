@@ -498,16 +498,13 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
     return self_;
   }
 
-  // Messages per second with one second of burst.
+  // Messages per second with one second of burst (at least one message).
   class TokenBucket {
    public:
-    explicit TokenBucket(double rate_hz) : rate_(rate_hz), tokens_(std::max(1.0, rate_hz)) {}
+    explicit TokenBucket(double rate_hz)
+        : rate_(rate_hz), burst_(std::max(1.0, rate_hz)), tokens_(burst_), last_(Clock::now()) {}
     bool Take(Clock::time_point now) {
-      if (started_) {
-        tokens_ = std::min(std::max(1.0, rate_),
-                           tokens_ + rate_ * std::chrono::duration<double>(now - last_).count());
-      }
-      started_ = true;
+      tokens_ = std::min(burst_, tokens_ + rate_ * std::chrono::duration<double>(now - last_).count());
       last_ = now;
       if (tokens_ < 1.0) return false;
       tokens_ -= 1.0;
@@ -516,8 +513,8 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
 
    private:
     const double rate_;
+    const double burst_;
     double tokens_;
-    bool started_ = false;
     Clock::time_point last_;
   };
 
