@@ -159,21 +159,9 @@ TEST(FleetServiceTest, DisconnectedRobotGetsPendingInstructionsOnReconnect) {
   v1::RobotMessage ack;
   ack.mutable_ack()->set_instruction_id("pending-1");
   ASSERT_TRUE(again.Write(ack));
-  bool acked = false;
-  for (int i = 0; i < 300 && !acked; ++i) {
-    auto stub = Stub(server->port());
-    grpc::ClientContext ctx;
-    ctx.AddMetadata("authorization", "Bearer sup");
-    v1::ListRobotsResponse list;
-    ASSERT_TRUE(stub->ListRobots(&ctx, {}, &list).ok());
-    for (const auto& r : list.robots()) {
-      if (r.robot_id() == "r1" && r.instructions_size() == 1) {
-        acked = r.instructions(0).state() == v1::DELIVERY_STATE_ACKNOWLEDGED;
-      }
-    }
-    if (!acked) std::this_thread::sleep_for(std::chrono::milliseconds(10));  // polling an RPC, not a timing
-  }
-  EXPECT_TRUE(acked);
+  EXPECT_TRUE(WaitForRobot(server->port(), "r1", [](const v1::RobotStatus& r) {
+    return r.instructions_size() == 1 && r.instructions(0).state() == v1::DELIVERY_STATE_ACKNOWLEDGED;
+  }));
 }
 
 TEST(FleetServiceTest, ServerRestartKeepsAcceptedInstructionsAndTheAuditLog) {
@@ -430,8 +418,7 @@ TEST(FleetServiceTest, WithAFullDatabaseNotesAreRejectedAndEmergencyStopsStillRe
   }
   EXPECT_GT(accepted, 10) << "the limit leaves room for some notes";
   EXPECT_NE(rejected.find("full"), std::string::npos) << "rejected with \"" << rejected << "\"";
-  // The rejected note never reaches the robot.
-  EXPECT_FALSE(r1.SawInstruction(resp.instruction_id()));
+  const std::string rejected_id = resp.instruction_id();
   auto stub = Stub(server->port());
   grpc::ClientContext ctx;
   ctx.AddMetadata("authorization", "Bearer sup");
@@ -450,6 +437,9 @@ TEST(FleetServiceTest, WithAFullDatabaseNotesAreRejectedAndEmergencyStopsStillRe
   EXPECT_NE(std::string(error->second.data(), error->second.size()).find("full"), std::string::npos);
   ASSERT_TRUE(r1.Write(Observation(1, 0.0)));
   ASSERT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) { return m.has_forecast(); }));
+  // The rejected note never reached the robot: an instruction list carrying it would have been queued when
+  // it was sent, before this forecast was even asked for, and the stream delivers in order.
+  EXPECT_FALSE(r1.SawInstruction(rejected_id));
 }
 
 TEST(FleetServiceTest, WithRedisDownInstructionsAreRejectedAndEmergencyStopsStillReachTheRobots) {

@@ -84,45 +84,48 @@ void Report(const std::string& scenario, const std::vector<double>& normal,
   ::testing::Test::RecordProperty("normal_p99_ms", std::to_string(Percentile(normal, 0.99)));
 }
 
-// ListRobots until `robot` shows `connected`, or the deadline; returns whether it did.
 bool WaitConnected(int port, const std::string& robot, bool connected) {
-  auto stub = Stub(port);
-  const auto deadline = SteadyClock::now() + kWait;
-  while (SteadyClock::now() < deadline) {
-    grpc::ClientContext ctx;
-    ctx.AddMetadata("authorization", "Bearer sup");
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
-    v1::ListRobotsResponse list;
-    if (stub->ListRobots(&ctx, {}, &list).ok()) {
-      for (const auto& r : list.robots()) {
-        if (r.robot_id() == robot && r.connected() == connected) return true;
-      }
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return false;
+  return WaitForRobot(port, robot,
+                      [connected](const v1::RobotStatus& r) { return r.connected() == connected; });
 }
 
-TEST(HostileClientTest, ARobotThatStopsReadingIsDroppedVisiblyAndTheOthersGoOn) {
+// Each test: a pace-server (its config set by the test first), the well-behaved robot r2 on it, and its
+// round trips before the attack.
+class HostileClientTest : public ::testing::Test {
+ protected:
+  // Starts the server with env.config and connects r2. Call with ASSERT_NO_FATAL_FAILURE.
+  void StartServerAndGoodRobot() {
+    server = StartReady(env.config);
+    ASSERT_TRUE(server);
+    good = std::make_unique<TestRobot>(port(), "r2", "t2");
+    ASSERT_TRUE(good->WaitFor(IsWelcome()));
+  }
+  int port() const { return server->port(); }
+  std::vector<double> GoodRoundTrips(int n) { return RoundTrips(good.get(), &seq_, n); }
+
   Env env;
+  std::unique_ptr<PaceServer> server;
+  std::unique_ptr<TestRobot> good;
+
+ private:
+  uint64_t seq_ = 0;
+};
+
+TEST_F(HostileClientTest, ARobotThatStopsReadingIsDroppedVisiblyAndTheOthersGoOn) {
   env.config.robot_write_timeout_s = 1.0;
-  auto server = StartReady(env.config);
-  ASSERT_TRUE(server);
-  TestRobot good(server->port(), "r2", "t2");
-  ASSERT_TRUE(good.WaitFor(IsWelcome()));
-  uint64_t seq = 0;
+  ASSERT_NO_FATAL_FAILURE(StartServerAndGoodRobot());
   std::vector<double> normal;
   {
     // Normal: r1 streams at 10 Hz and reads.
-    TestRobot r1(server->port(), "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
+    TestRobot r1(port(), "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
     ASSERT_TRUE(r1.WaitFor(IsWelcome()));
     PacedRobot paced(&r1, 10.0);
-    normal = RoundTrips(&good, &seq, 30);
+    normal = GoodRoundTrips(30);
   }
-  ASSERT_TRUE(WaitConnected(server->port(), "r1", false));
+  ASSERT_TRUE(WaitConnected(port(), "r1", false));
 
   // The supervisor watches, with a deadline on the whole watch.
-  auto watch_stub = Stub(server->port());
+  auto watch_stub = Stub(port());
   grpc::ClientContext wctx;
   wctx.AddMetadata("authorization", "Bearer sup");
   wctx.set_deadline(std::chrono::system_clock::now() + kWait);
@@ -130,14 +133,14 @@ TEST(HostileClientTest, ARobotThatStopsReadingIsDroppedVisiblyAndTheOthersGoOn) 
 
   // r1 says hello and streams observations (within the rate limit) but never reads: forecasts fill its
   // flow-control window and the server's write waits.
-  auto stub = v1::Fleet::NewStub(OwnChannel(server->port()));
+  auto stub = v1::Fleet::NewStub(OwnChannel(port()));
   grpc::ClientContext ctx;
   ctx.AddMetadata("authorization", "Bearer t1");
   auto stream = stub->Connect(&ctx);
   v1::RobotMessage hello;
   hello.mutable_hello()->set_robot_id("r1");
   ASSERT_TRUE(stream->Write(hello));
-  ASSERT_TRUE(WaitConnected(server->port(), "r1", true));
+  ASSERT_TRUE(WaitConnected(port(), "r1", true));
   std::atomic<bool> stop{false};
   std::thread flood([&] {
     for (uint64_t s = 1; !stop.load(); ++s) {
@@ -145,7 +148,7 @@ TEST(HostileClientTest, ARobotThatStopsReadingIsDroppedVisiblyAndTheOthersGoOn) 
       std::this_thread::sleep_for(std::chrono::milliseconds(100));                // 10 Hz
     }
   });
-  const std::vector<double> attack = RoundTrips(&good, &seq, 30);
+  const std::vector<double> attack = GoodRoundTrips(30);
 
   // The supervisor sees r1 disconnected, with the reason.
   v1::FleetEvent e;
@@ -154,7 +157,7 @@ TEST(HostileClientTest, ARobotThatStopsReadingIsDroppedVisiblyAndTheOthersGoOn) 
     if (e.type() == v1::FLEET_EVENT_TYPE_DISCONNECTED && e.robot_id() == "r1") why = e.message();
   }
   EXPECT_NE(why.find("not reading its stream"), std::string::npos) << "disconnect event: \"" << why << "\"";
-  EXPECT_TRUE(WaitConnected(server->port(), "r1", false));
+  EXPECT_TRUE(WaitConnected(port(), "r1", false));
   stop.store(true);
   ctx.TryCancel();
   flood.join();
@@ -162,33 +165,25 @@ TEST(HostileClientTest, ARobotThatStopsReadingIsDroppedVisiblyAndTheOthersGoOn) 
   wctx.TryCancel();
   watch->Finish();
   // The rest of the fleet went on, and r1 can come back.
-  EXPECT_EQ(RoundTrips(&good, &seq, 5).size(), 5u);
-  TestRobot back(server->port(), "r1", "t1");
+  EXPECT_EQ(GoodRoundTrips(5).size(), 5u);
+  TestRobot back(port(), "r1", "t1");
   EXPECT_TRUE(back.WaitFor(IsWelcome()));
   Report("robot not reading", normal, attack);
 }
 
-TEST(HostileClientTest, AnObservationFloodIsReadAtTheRateLimitAndNothingIsRefused) {
-  Env env;
+TEST_F(HostileClientTest, AnObservationFloodIsReadAtTheRateLimitAndNothingIsRefused) {
   env.config.max_robot_message_hz = 20.0;
-  auto server = StartReady(env.config);
-  ASSERT_TRUE(server);
-  TestRobot good(server->port(), "r2", "t2");
-  TestRobot flooder(server->port(), "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
-  ASSERT_TRUE(good.WaitFor(IsWelcome()));
+  ASSERT_NO_FATAL_FAILURE(StartServerAndGoodRobot());
+  TestRobot flooder(port(), "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
   ASSERT_TRUE(flooder.WaitFor(IsWelcome()));
-  uint64_t seq = 0;
-  std::vector<double> normal;
-  {
-    // Normal: r2 alone (r1 connected and quiet) and, below, r1 at its limit of 20 Hz.
-    normal = RoundTrips(&good, &seq, 30);
-  }
+  // Normal: r2 alone (r1 connected and quiet) and, below, another robot at the limit of 20 Hz.
+  const std::vector<double> normal = GoodRoundTrips(30);
   std::vector<double> at_limit;
   {
-    TestRobot paced_r1(server->port(), "r3", "t3", /*send_hello=*/true, /*own_connection=*/true);
+    TestRobot paced_r1(port(), "r3", "t3", /*send_hello=*/true, /*own_connection=*/true);
     ASSERT_TRUE(paced_r1.WaitFor(IsWelcome()));
     PacedRobot paced(&paced_r1, 20.0);
-    at_limit = RoundTrips(&good, &seq, 30);
+    at_limit = GoodRoundTrips(30);
   }
 
   // Observations written as fast as the stream takes them, while the good robot makes 30 round trips.
@@ -204,7 +199,7 @@ TEST(HostileClientTest, AnObservationFloodIsReadAtTheRateLimitAndNothingIsRefuse
       sent.store(s);
     }
   });
-  const std::vector<double> attack = RoundTrips(&good, &seq, 30);
+  const std::vector<double> attack = GoodRoundTrips(30);
   stop.store(true);
   flood.join();
   const double seconds = std::chrono::duration<double>(SteadyClock::now() - t0).count();
@@ -227,7 +222,7 @@ TEST(HostileClientTest, AnObservationFloodIsReadAtTheRateLimitAndNothingIsRefuse
   EXPECT_GT(written, read_up_to + 10) << "the flood did not exceed the limit: the test proves nothing";
   // Nothing was refused and the stream is open: the flooder is still connected and still answered.
   EXPECT_EQ(flooder.Count([](const v1::FleetMessage& m) { return m.has_error(); }), 0);
-  EXPECT_TRUE(WaitConnected(server->port(), "r1", true));
+  EXPECT_TRUE(WaitConnected(port(), "r1", true));
   EXPECT_TRUE(flooder.WaitFor([&](const v1::FleetMessage& m) {
     return m.has_forecast() && m.forecast().observation_sequence() > read_up_to;
   }));
@@ -235,14 +230,9 @@ TEST(HostileClientTest, AnObservationFloodIsReadAtTheRateLimitAndNothingIsRefuse
   Report("observation flood", at_limit, attack);
 }
 
-TEST(HostileClientTest, HundredsOfIdleStreamsCostTheOthersNothing) {
-  Env env;
-  auto server = StartReady(env.config);
-  ASSERT_TRUE(server);
-  TestRobot good(server->port(), "r2", "t2");
-  ASSERT_TRUE(good.WaitFor(IsWelcome()));
-  uint64_t seq = 0;
-  const std::vector<double> normal = RoundTrips(&good, &seq, 30);
+TEST_F(HostileClientTest, HundredsOfIdleStreamsCostTheOthersNothing) {
+  ASSERT_NO_FATAL_FAILURE(StartServerAndGoodRobot());
+  const std::vector<double> normal = GoodRoundTrips(30);
 
   // 300 connections, each with an open Connect stream carrying a valid token and nothing else (no hello).
   constexpr int kIdle = 300;
@@ -254,35 +244,30 @@ TEST(HostileClientTest, HundredsOfIdleStreamsCostTheOthersNothing) {
   std::vector<std::unique_ptr<Idle>> idle;
   for (int i = 0; i < kIdle; ++i) {
     auto c = std::make_unique<Idle>();
-    c->stub = v1::Fleet::NewStub(OwnChannel(server->port()));
+    c->stub = v1::Fleet::NewStub(OwnChannel(port()));
     c->ctx.AddMetadata("authorization", "Bearer t3");
     c->stream = c->stub->Connect(&c->ctx);
     idle.push_back(std::move(c));
   }
-  const std::vector<double> attack = RoundTrips(&good, &seq, 30);
+  const std::vector<double> attack = GoodRoundTrips(30);
   // The server still answers supervisors and new robots.
-  EXPECT_TRUE(WaitConnected(server->port(), "r2", true));
-  TestRobot another(server->port(), "r1", "t1");
+  EXPECT_TRUE(WaitConnected(port(), "r2", true));
+  TestRobot another(port(), "r1", "t1");
   EXPECT_TRUE(another.WaitFor(IsWelcome()));
   for (auto& c : idle) c->ctx.TryCancel();
   for (auto& c : idle) c->stream->Finish();
   Report("300 idle streams", normal, attack);
 }
 
-TEST(HostileClientTest, MessagesJustUnderTheLimitGetAnErrorAndFarOverItEndOnlyThatStream) {
-  Env env;
+TEST_F(HostileClientTest, MessagesJustUnderTheLimitGetAnErrorAndFarOverItEndOnlyThatStream) {
   env.config.max_message_bytes = 1 << 20;
-  auto server = StartReady(env.config);
-  ASSERT_TRUE(server);
-  TestRobot good(server->port(), "r2", "t2");
-  ASSERT_TRUE(good.WaitFor(IsWelcome()));
-  uint64_t seq = 0;
-  const std::vector<double> normal = RoundTrips(&good, &seq, 20);
+  ASSERT_NO_FATAL_FAILURE(StartServerAndGoodRobot());
+  const std::vector<double> normal = GoodRoundTrips(20);
 
   // Just under 1 MiB: a 1000 x 1000 grid. gRPC takes it; the forecaster's shape check refuses it by name and
   // the stream goes on.
   {
-    TestRobot r1(server->port(), "r1", "t1");
+    TestRobot r1(port(), "r1", "t1");
     ASSERT_TRUE(r1.WaitFor(IsWelcome()));
     v1::RobotMessage big = Observation(1, 0.0);
     proto::GridToProto(OccupancyGrid::Filled(1000, 1000, 0.1f, kUnknown),
@@ -301,35 +286,30 @@ TEST(HostileClientTest, MessagesJustUnderTheLimitGetAnErrorAndFarOverItEndOnlyTh
   // Eight times the limit: gRPC ends that stream with RESOURCE_EXHAUSTED; the others are untouched.
   std::vector<double> attack;
   {
-    TestRobot r1(server->port(), "r1", "t1");
+    TestRobot r1(port(), "r1", "t1");
     ASSERT_TRUE(r1.WaitFor(IsWelcome()));
     v1::RobotMessage huge = Observation(1, 0.0);
     proto::GridToProto(OccupancyGrid::Filled(2900, 2900, 0.1f, kUnknown),
                        huge.mutable_observation()->mutable_level1());
     ASSERT_GT(huge.ByteSizeLong(), 8u * static_cast<size_t>(env.config.max_message_bytes));
     r1.Write(huge);
-    attack = RoundTrips(&good, &seq, 20);
+    attack = GoodRoundTrips(20);
     EXPECT_EQ(r1.WaitEnd().error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   }
-  TestRobot again(server->port(), "r1", "t1");
+  TestRobot again(port(), "r1", "t1");
   EXPECT_TRUE(again.WaitFor(IsWelcome()));
   Report("message 8x over the limit", normal, attack);
 }
 
-TEST(HostileClientTest, ManyWrongTokensAreRefusedAndTheRightOnesStillWork) {
-  Env env;
-  auto server = StartReady(env.config);
-  ASSERT_TRUE(server);
-  TestRobot good(server->port(), "r2", "t2");
-  ASSERT_TRUE(good.WaitFor(IsWelcome()));
-  uint64_t seq = 0;
-  const std::vector<double> normal = RoundTrips(&good, &seq, 30);
+TEST_F(HostileClientTest, ManyWrongTokensAreRefusedAndTheRightOnesStillWork) {
+  ASSERT_NO_FATAL_FAILURE(StartServerAndGoodRobot());
+  const std::vector<double> normal = GoodRoundTrips(30);
 
   // 2000 supervisor calls with wrong tokens (the right one's prefixes and extensions among them) from two
   // threads, while the good robot streams.
   std::atomic<int> refused{0}, other{0};
   auto guess = [&](int from) {
-    auto stub = Stub(server->port());
+    auto stub = Stub(port());
     const std::vector<std::string> wrong = {"su",  "s", "supx", "sup ",
                                             "t1x", "",  "Sup",  std::string(4096, 'x')};
     for (int i = from; i < 2000; i += 2) {
@@ -342,12 +322,12 @@ TEST(HostileClientTest, ManyWrongTokensAreRefusedAndTheRightOnesStillWork) {
     }
   };
   std::thread a(guess, 0), b(guess, 1);
-  const std::vector<double> attack = RoundTrips(&good, &seq, 30);
+  const std::vector<double> attack = GoodRoundTrips(30);
   a.join();
   b.join();
   EXPECT_EQ(refused.load(), 2000);
   EXPECT_EQ(other.load(), 0);
-  EXPECT_TRUE(WaitConnected(server->port(), "r2", true));  // the supervisor token still works
+  EXPECT_TRUE(WaitConnected(port(), "r2", true));  // the supervisor token still works
   Report("2000 wrong tokens", normal, attack);
 }
 

@@ -38,12 +38,8 @@ class ServerProcess {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
     while (std::chrono::steady_clock::now() < deadline) {
       if (!process_.Running()) return "pace-server exited at start (see " + env_.dir + "/server.log)";
-      auto stub = Stub(port_);
-      grpc::ClientContext ctx;
-      ctx.AddMetadata("authorization", "Bearer sup");
-      ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(2));
       v1::ListRobotsResponse list;
-      if (stub->ListRobots(&ctx, {}, &list).ok()) return "";
+      if (SupervisorListRobots(port_, &list).ok()) return "";
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     return "pace-server did not answer within 120 s";

@@ -7,6 +7,7 @@
 #include <atomic>
 #include <thread>
 
+#include "../support/fleet_fixture.h"
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "pace/models/runtime.h"
 #include "pace/proto/convert.h"
@@ -34,14 +35,7 @@ ServerConfig TestConfig() {
   return c;
 }
 
-std::unique_ptr<PaceServer> StartReady(ServerConfig c = TestConfig()) {
-  auto s = PaceServer::Start(c);
-  EXPECT_TRUE(s.ok()) << s.status().ToString();
-  if (!s.ok()) return nullptr;
-  Status ready = (*s)->WaitUntilReady(std::chrono::seconds(120));
-  EXPECT_TRUE(ready.ok()) << ready.ToString();
-  return *std::move(s);
-}
+std::unique_ptr<PaceServer> StartReady(ServerConfig c = TestConfig()) { return fleet_test::StartReady(c); }
 
 std::shared_ptr<grpc::Channel> Channel(int port) {
   return grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials());

@@ -208,6 +208,31 @@ inline auto IsWelcome() {
   return [](const v1::FleetMessage& m) { return m.has_welcome(); };
 }
 
+// ListRobots as the supervisor (token "sup"), with a 5 s deadline.
+inline grpc::Status SupervisorListRobots(int port, v1::ListRobotsResponse* list) {
+  auto stub = Stub(port);
+  grpc::ClientContext ctx;
+  ctx.AddMetadata("authorization", "Bearer sup");
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  return stub->ListRobots(&ctx, {}, list);
+}
+
+// Polls ListRobots until `robot_id`'s status satisfies `pred`, or kWait passes; returns whether it did.
+inline bool WaitForRobot(int port, const std::string& robot_id,
+                         const std::function<bool(const v1::RobotStatus&)>& pred) {
+  const auto deadline = std::chrono::steady_clock::now() + kWait;
+  while (std::chrono::steady_clock::now() < deadline) {
+    v1::ListRobotsResponse list;
+    if (SupervisorListRobots(port, &list).ok()) {
+      for (const auto& r : list.robots()) {
+        if (r.robot_id() == robot_id && pred(r)) return true;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));  // polling an RPC, not a timing
+  }
+  return false;
+}
+
 inline grpc::Status Send(int port, const std::string& token, std::vector<std::string> robots,
                          const std::string& text, const std::string& id, v1::SendInstructionResponse* resp,
                          double ttl = 60.0) {
