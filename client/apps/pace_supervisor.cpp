@@ -120,6 +120,12 @@ int Estop(const FleetChannel& fleet, const std::vector<std::string>& robots, boo
   std::cout << "emergency stop " << (engage ? "engaged" : "cleared") << " for";
   for (const auto& r : resp.robot_ids()) std::cout << " " << r;
   std::cout << "\n";
+  // The robots have the stop; the server could not store it, so a restart would forget it.
+  if (!resp.store_error().empty()) {
+    std::cerr << "pace-supervisor: warning: the stop reached the robots but was not recorded: "
+              << resp.store_error() << "\n";
+    return 3;
+  }
   return 0;
 }
 

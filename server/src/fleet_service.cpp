@@ -672,7 +672,10 @@ class FleetServiceImpl final : public v1::Fleet::CallbackService {
                             fleet_->hub->EmergencyStop(req->engage(), req->reason(), req->all_robots(), ids));
       for (const std::string& id : out.robot_ids) resp->add_robot_ids(id);
       // The stop reached the robots; the supervisor learns that it could not be recorded.
-      if (!out.stored.ok()) ctx->AddTrailingMetadata("pace-store-error", out.stored.message());
+      if (!out.stored.ok()) {
+        resp->set_store_error(out.stored.message());
+        ctx->AddTrailingMetadata("pace-store-error", out.stored.message());
+      }
       return Status::Ok();
     });
   }

@@ -435,6 +435,8 @@ TEST(FleetServiceTest, WithAFullDatabaseNotesAreRejectedAndEmergencyStopsStillRe
   auto error = ctx.GetServerTrailingMetadata().find("pace-store-error");
   ASSERT_NE(error, ctx.GetServerTrailingMetadata().end());
   EXPECT_NE(std::string(error->second.data(), error->second.size()).find("full"), std::string::npos);
+  EXPECT_NE(stop.store_error().find("full"), std::string::npos)
+      << "store_error \"" << stop.store_error() << "\"";
   ASSERT_TRUE(r1.Write(Observation(1, 0.0)));
   ASSERT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) { return m.has_forecast(); }));
   // The rejected note never reached the robot: an instruction list carrying it would have been queued when

@@ -1,10 +1,16 @@
-// pace-server killed with SIGKILL while instructions are being sent and a robot's forecasts are in the
-// batcher, then started again on the same database (bench/results/reliability.md, "Faults injected").
-// Every note SendInstruction answered ACCEPTED must reach the robot after it reconnects, once each; a note
-// whose answer was lost with the server is asked about again by its id, and its answer must match what the
-// robot gets. Every wait has a deadline.
+// pace-server as its own process, with faults a test cannot inject in-process (bench/results/reliability.md,
+// "Faults injected"):
+// - killed with SIGKILL while instructions are being sent and a robot's forecasts are in the batcher, then
+//   started again on the same database. Every note SendInstruction answered ACCEPTED must reach the robot
+//   after it reconnects, once each; a note whose answer was lost with the server is asked about again by
+//   its id, and its answer must match what the robot gets.
+// - started on a database the operating system will not let it write.
+// Every wait has a deadline.
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
+
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -27,13 +33,14 @@ using namespace fleet_test;  // NOLINT(build/namespaces): the fixture is this fi
 class ServerProcess {
  public:
   ServerProcess(const Env& env, int port) : env_(env), port_(port) {}
-  // Starts it and waits until the Fleet service answers the supervisor. "" or why not.
-  std::string Start() {
+  // Starts it (as user `uid` when > 0; see ChildProcess::Start) and waits until the Fleet service answers
+  // the supervisor. "" or why not.
+  std::string Start(uid_t uid = 0) {
     std::string why = process_.Start(
         {PACE_SERVER_BIN, "--listen", "127.0.0.1:" + std::to_string(port_), "--metrics-listen", "", "--model",
          env_.config.model_path, "--auth-file", env_.config.auth_file, "--fleet-db",
          env_.config.fleet_db_path, "--max-active-notes", "1000", "--threads", "1"},
-        env_.dir + "/server.log");
+        env_.dir + "/server.log", uid);
     if (!why.empty()) return why;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
     while (std::chrono::steady_clock::now() < deadline) {
@@ -53,8 +60,9 @@ class ServerProcess {
 };
 
 // SendInstruction with a caller-chosen id and a short deadline. The state, or UNAVAILABLE /
-// DEADLINE_EXCEEDED as DELIVERY_STATE_UNSPECIFIED when the server did not answer.
-v1::DeliveryState SendNote(int port, const std::string& id) {
+// DEADLINE_EXCEEDED as DELIVERY_STATE_UNSPECIFIED when the server did not answer; `*message` gets the
+// result's message.
+v1::DeliveryState SendNote(int port, const std::string& id, std::string* message = nullptr) {
   auto stub = Stub(port);
   grpc::ClientContext ctx;
   ctx.AddMetadata("authorization", "Bearer sup");
@@ -68,6 +76,7 @@ v1::DeliveryState SendNote(int port, const std::string& id) {
   if (!stub->SendInstruction(&ctx, req, &resp).ok() || resp.results_size() != 1) {
     return v1::DELIVERY_STATE_UNSPECIFIED;
   }
+  if (message != nullptr) *message = resp.results(0).message();
   return resp.results(0).state();
 }
 
@@ -163,6 +172,70 @@ TEST(ServerKillTest, AcceptedNotesSurviveASigkillDuringDeliveryAndABatchAndArriv
     ASSERT_TRUE(back.Write(Observation(s, 0.0)));
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     forecast = back.Count([](const v1::FleetMessage& m) { return m.has_forecast(); }) > 0;
+  }
+  EXPECT_TRUE(forecast);
+}
+
+// The database file and its directory made read-only between two runs (as a disk remounted read-only, or a
+// volume mounted without write access, would be). pace-server still starts: it reads the ledger, and the
+// robot gets the note stored before. Then the one store-failure policy (fleet_hub.h), as with a full disk:
+// a new note is REJECTED with SQLite's own message ("attempt to write a readonly database"), an emergency
+// stop reaches the robot at once and its answer's store_error says it was not recorded, forecasts go on.
+TEST(ServerKillTest, OnAReadOnlyDatabaseNotesAreRejectedAndEmergencyStopsStillReachTheRobots) {
+  Env env;
+  const int port = testing::FreeLoopbackPort();
+  ASSERT_NE(port, 0);
+  ServerProcess server(env, port);
+  ASSERT_EQ(server.Start(), "");
+  ASSERT_EQ(SendNote(port, "before"), v1::DELIVERY_STATE_ACCEPTED);
+  server.Kill();  // leaves the -wal and -shm files, as a crash would
+
+  // Root writes whatever the mode says, so as root the server runs as nobody (65534), for whom the modes
+  // hold; the directory and files stay readable.
+  const uid_t uid = ::geteuid() == 0 ? 65534 : 0;
+  for (const char* suffix : {"", "-wal", "-shm"}) ::chmod((env.config.fleet_db_path + suffix).c_str(), 0444);
+  ASSERT_EQ(::chmod(env.dir.c_str(), 0555), 0);
+  struct RestoreMode {  // so that Env can remove the directory, whatever fails below
+    std::string dir;
+    ~RestoreMode() { ::chmod(dir.c_str(), 0755); }
+  } restore{env.dir};
+  ASSERT_EQ(server.Start(uid), "");
+
+  TestRobot r1(port, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
+  ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+  EXPECT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) {
+    return m.has_instructions() && m.instructions().instructions_size() == 1 &&
+           m.instructions().instructions(0).instruction_id() == "before";
+  })) << "the note stored before was not read back";
+
+  std::string why;
+  EXPECT_EQ(SendNote(port, "after", &why), v1::DELIVERY_STATE_REJECTED);
+  EXPECT_NE(why.find("readonly"), std::string::npos) << "rejected with \"" << why << "\"";
+
+  auto stub = Stub(port);
+  grpc::ClientContext ctx;
+  ctx.AddMetadata("authorization", "Bearer sup");
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  v1::EmergencyStopRequest req;
+  req.set_engage(true);
+  req.add_robot_ids("r1");
+  req.set_reason("read-only disk");
+  v1::EmergencyStopResponse stop;
+  ASSERT_TRUE(stub->EmergencyStop(&ctx, req, &stop).ok());
+  EXPECT_EQ(stop.robot_ids_size(), 1);
+  EXPECT_NE(stop.store_error().find("readonly"), std::string::npos)
+      << "store_error \"" << stop.store_error() << "\"";
+  EXPECT_TRUE(r1.WaitFor(
+      [](const v1::FleetMessage& m) { return m.has_emergency_stop() && m.emergency_stop().engaged(); }));
+  EXPECT_FALSE(r1.SawInstruction("after"));
+
+  // Forecasts go on (once the model has loaded; until then observations are answered UNAVAILABLE).
+  bool forecast = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  for (uint64_t s = 1; !forecast && std::chrono::steady_clock::now() < deadline; ++s) {
+    ASSERT_TRUE(r1.Write(Observation(s, 0.0)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    forecast = r1.Count([](const v1::FleetMessage& m) { return m.has_forecast(); }) > 0;
   }
   EXPECT_TRUE(forecast);
 }

@@ -11,6 +11,7 @@
 
 #include <arpa/inet.h>
 #include <fcntl.h>
+#include <grp.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -46,8 +47,10 @@ class ChildProcess {
   ChildProcess& operator=(const ChildProcess&) = delete;
   ~ChildProcess() { Kill(); }
 
-  // Starts args[0] with args, stdout and stderr to `log` (empty: inherited). Returns "" or why not.
-  std::string Start(std::vector<std::string> args, const std::string& log = "") {
+  // Starts args[0] with args, stdout and stderr to `log` (empty: inherited). With `run_as_uid` > 0 (the
+  // caller must be root) the program runs as that user and group id, with no supplementary groups: how a
+  // test makes file modes bind a process when the test itself runs as root. Returns "" or why not.
+  std::string Start(std::vector<std::string> args, const std::string& log = "", uid_t run_as_uid = 0) {
     if (args.empty()) return "no program";
     pid_ = ::fork();
     if (pid_ == 0) {
@@ -58,6 +61,10 @@ class ChildProcess {
           ::dup2(fd, 2);
           ::close(fd);
         }
+      }
+      if (run_as_uid > 0 &&
+          (::setgroups(0, nullptr) != 0 || ::setgid(run_as_uid) != 0 || ::setuid(run_as_uid) != 0)) {
+        ::_exit(126);
       }
       std::vector<char*> argv;
       for (std::string& a : args) argv.push_back(a.data());
