@@ -80,6 +80,18 @@ int main(int argc, char** argv) {
                  "planner steps within which a rollout must stay collision-free to count towards stall "
                  "recovery's free-rollout rule (0: whole horizon; < 0: the planner's default)")
       ->capture_default_str();
+  app.add_option("--stall-free-rollouts", config.episode.stall_free_rollouts,
+                 "stall recovery's free-rollout rule: on below this many free rollouts (0: off; < 0: the "
+                 "planner's default)")
+      ->capture_default_str();
+  app.add_option("--reverse-max", config.episode.reverse_max_mps,
+                 "fastest reverse of the planner and the simulated robot, m/s (< 0: the preset's, down to "
+                 "minus the top speed)")
+      ->capture_default_str();
+  bool keep_far_faces_open = false;
+  app.add_flag("--no-extend-observed", keep_far_faces_open,
+               "with a Level-2, do not close the cells Level-1 left unknown next to an observed wall "
+               "(planner/costmap.h, extend_observed_obstacles)");
   app.add_option("--trace", config.episode.trace_csv,
                  "append one row per control period of every episode to this CSV (diagnosis; small runs)");
   app.add_option("--horizon", config.episode.horizon_steps,
@@ -111,6 +123,7 @@ int main(int argc, char** argv) {
   config.episode.goal_metric = goal_metric == "euclidean" ? pace::planner::GoalMetric::kEuclidean
                                                           : pace::planner::GoalMetric::kGeodesic;
   config.progress = !no_progress;
+  if (keep_far_faces_open) config.episode.costmap.extend_observed_obstacles = false;
   if (!start.empty()) {
     auto p = ParsePoint(start, "--start");
     if (!p.ok()) {

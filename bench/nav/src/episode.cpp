@@ -89,6 +89,9 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
   if (config.horizon_steps > 0) pc.horizon_steps = config.horizon_steps;
   pc.cost.collision_horizon_steps = config.collision_horizon_steps;
   if (config.stall_free_horizon_steps >= 0) pc.stall_free_horizon_steps = config.stall_free_horizon_steps;
+  if (config.stall_free_rollouts >= 0) pc.stall_free_rollouts = config.stall_free_rollouts;
+  if (config.reverse_max_mps >= 0.0)
+    pc.model.v_min_mps = std::max(pc.model.v_min_mps, -config.reverse_max_mps);
   pc.cost.braking_weight = config.braking_weight;
   StatusOr<std::unique_ptr<planner::LogMppiPlanner>> made = planner::LogMppiPlanner::Create(pc);
   if (!made.ok()) return made.status().WithPrefix("episode planner");

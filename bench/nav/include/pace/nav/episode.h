@@ -95,6 +95,8 @@ struct EpisodeConfig {
       planner::GoalMetric::kGeodesic;  // planner goal distance (planner default)
   int collision_horizon_steps = 0;     // planner cost.collision_horizon_steps (0: whole horizon, the default)
   int stall_free_horizon_steps = -1;   // planner stall_free_horizon_steps (< 0: the planner's default)
+  int stall_free_rollouts = -1;        // planner stall_free_rollouts (< 0: the planner's default; 0: off)
+  double reverse_max_mps = -1.0;       // fastest reverse of planner and plant (< 0: the preset's, -v_max)
   double braking_weight = planner::CostWeights{}.braking_weight;  // planner cost.braking_weight (safe speed)
   bool record_trajectory = true;                                  // keep the poses (for the gallery)
   // When set, every control period of every episode appends one row to this CSV (pace-eval-nav --trace):
