@@ -48,7 +48,9 @@ int main(int argc, char** argv) {
   std::string robot_name = "diff-drive";
   double actuation_delay_s = -1.0;
   CLI::App app{"pace-robot: a simulated robot that streams to pace-server and drives to its goal"};
-  app.add_option("--server", config.server, "pace-server HOST:PORT")->capture_default_str();
+  app.add_option("--server", config.server,
+                 "pace-server HOST:PORT, or several replicas HOST:PORT,HOST:PORT,... tried in turn")
+      ->capture_default_str();
   app.add_option("--robot-id", config.robot_id, "this robot's id")->required();
   app.add_option("--token", config.token, "bearer token");
   app.add_option("--token-file", token_file, "file holding the bearer token");

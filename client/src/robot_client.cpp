@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <condition_variable>
+#include <cstdio>
 #include <deque>
 #include <mutex>
 #include <set>
@@ -40,7 +41,8 @@ void ToProto(const RobotObservation& o, uint64_t seq, v1::Observation* m) {
 struct RobotClient::Impl {
   ClientConfig config;
   std::shared_ptr<grpc::ChannelCredentials> credentials;
-  std::string target;
+  std::vector<std::string> targets;                      // ClientConfig::servers()
+  std::vector<std::shared_ptr<grpc::Channel>> channels;  // one per target, made on first use
 
   mutable std::mutex mu;
   std::condition_variable cv;
@@ -61,7 +63,7 @@ struct RobotClient::Impl {
     return Status::Ok();
   }
 
-  std::shared_ptr<grpc::Channel> MakeChannel() {
+  std::shared_ptr<grpc::Channel> MakeChannel(const std::string& target) {
     grpc::ChannelArguments args;
     args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, static_cast<int>(config.keepalive_s * 1000));
     args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 5000);
@@ -164,6 +166,11 @@ struct RobotClient::Impl {
     });
     const auto min_gap = std::chrono::duration<double>(1.0 / config.observation_rate_hz);
     auto last_sent = std::chrono::steady_clock::now() - std::chrono::hours(1);
+    // A server that accepts the connection but never welcomes (hung, or not a pace-server) is given up.
+    const auto welcome_by =
+        std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                               std::chrono::duration<double>(config.welcome_timeout_s));
+    bool unwelcome = false;
     while (!broken) {
       std::unique_lock<std::mutex> lock(mu);
       cv.wait_for(lock, std::chrono::milliseconds(50), [&] {
@@ -171,6 +178,10 @@ struct RobotClient::Impl {
                (unsent && std::chrono::steady_clock::now() - last_sent >= min_gap);
       });
       if (stopping) break;
+      if (!status.connected && std::chrono::steady_clock::now() >= welcome_by) {
+        unwelcome = true;
+        break;
+      }
       std::vector<v1::RobotMessage> out;
       while (!acks.empty()) {
         v1::RobotMessage a;
@@ -204,23 +215,45 @@ struct RobotClient::Impl {
     live_ctx = nullptr;
     status.connected = false;
     if (stopping) return "stopped";
+    if (unwelcome) {
+      char why[64];
+      std::snprintf(why, sizeof why, "no welcome within %g s", config.welcome_timeout_s);
+      return why;
+    }
     return st.ok() ? "stream closed by the server"
                    : st.error_message() + " (code " + std::to_string(st.error_code()) + ")";
   }
 
+  // Several servers (robot_client.h): after a stream that was welcomed, the same server is tried again
+  // first (a dropped connection, a restart); after an attempt that failed, the next one in the list. The
+  // wait before each attempt starts at reconnect_initial_backoff_s and doubles, up to
+  // reconnect_max_backoff_s, each time every server has failed in a row, so a live replica is reached
+  // within one round of short waits.
   void Loop() {
-    std::shared_ptr<grpc::Channel> channel = MakeChannel();
+    const size_t n = targets.size();
+    size_t at = 0;
+    size_t failed_in_a_row = 0;
     double backoff = config.reconnect_initial_backoff_s;
     for (;;) {
+      if (!channels[at]) channels[at] = MakeChannel(targets[at]);
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        status.server = targets[at];
+      }
       const int connects_before = status_connects();
-      const std::string why = RunStream(channel);
+      const std::string why = RunStream(channels[at]);
       std::unique_lock<std::mutex> lock(mu);
       if (stopping) return;
-      status.last_error = why;
-      if (status.connects > connects_before) backoff = config.reconnect_initial_backoff_s;  // it had worked
+      status.last_error = n > 1 ? targets[at] + ": " + why : why;
+      if (status.connects > connects_before) {  // it had worked
+        backoff = config.reconnect_initial_backoff_s;
+        failed_in_a_row = 0;
+      } else {
+        at = (at + 1) % n;
+        if (++failed_in_a_row % n == 0) backoff = std::min(backoff * 2.0, config.reconnect_max_backoff_s);
+      }
       cv.wait_for(lock, std::chrono::duration<double>(backoff), [&] { return stopping; });
       if (stopping) return;
-      backoff = std::min(backoff * 2.0, config.reconnect_max_backoff_s);
     }
   }
 
@@ -238,7 +271,8 @@ StatusOr<std::unique_ptr<RobotClient>> RobotClient::Create(const ClientConfig& c
   PACE_RETURN_IF_ERROR(config.Validate());
   auto impl = std::make_unique<Impl>();
   impl->config = config;
-  impl->target = config.server;
+  impl->targets = config.servers();
+  impl->channels.resize(impl->targets.size());
   PACE_RETURN_IF_ERROR(impl->BuildCredentials());
   return std::unique_ptr<RobotClient>(new RobotClient(std::move(impl)));
 }

@@ -24,5 +24,23 @@ TEST(ClientConfigTest, ErrorsNameTheSetting) {
   EXPECT_EQ(c.Validate().message(), "reconnect_max_backoff_s must be >= reconnect_initial_backoff_s");
 }
 
+// Several replicas: entries in order, blanks round the commas trimmed, each entry checked and named by its
+// position.
+TEST(ClientConfigTest, ServerTakesSeveralReplicasInOrder) {
+  ClientConfig c = Valid();
+  c.server = "a:1, b:2 ,[::1]:3";
+  EXPECT_EQ(c.servers(), (std::vector<std::string>{"a:1", "b:2", "[::1]:3"}));
+  EXPECT_TRUE(c.Validate().ok()) << c.Validate().ToString();
+  c.server = "a:1,,b:2";
+  EXPECT_EQ(c.Validate().message(), "server (entry 2) = \"\" must be HOST:PORT");
+  c.server = "a:1,b";
+  EXPECT_EQ(c.Validate().message(), "server (entry 2) = \"b\" must be HOST:PORT");
+  c.server = "b";
+  EXPECT_EQ(c.Validate().message(), "server = \"b\" must be HOST:PORT");
+  c = Valid();
+  c.welcome_timeout_s = 0;
+  EXPECT_EQ(c.Validate().message(), "welcome_timeout_s = 0 must be in [0.1, 3600]");
+}
+
 }  // namespace
 }  // namespace pace::client

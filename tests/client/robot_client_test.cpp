@@ -5,6 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <grpcpp/generic/async_generic_service.h>
+#include <grpcpp/grpcpp.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <thread>
 
@@ -108,6 +112,89 @@ TEST(RobotClientTest, FallsBackToLevel1WhenTheServerDiesAndRecovers) {
   (*client)->Stop();
   (*s2)->Shutdown();
   std::filesystem::remove(db);
+}
+
+// A gRPC server that takes every call and never answers it: the client's stream opens and no welcome ever
+// comes, as from a hung server process.
+class HungServer {
+ public:
+  HungServer() {
+    grpc::ServerBuilder builder;
+    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port_);
+    builder.RegisterAsyncGenericService(&service_);
+    cq_ = builder.AddCompletionQueue();
+    server_ = builder.BuildAndStart();
+    if (server_ == nullptr) port_ = 0;
+  }
+  ~HungServer() {
+    if (server_) server_->Shutdown(std::chrono::system_clock::now());
+    cq_->Shutdown();
+    void* tag = nullptr;
+    bool ok = false;
+    while (cq_->Next(&tag, &ok)) {
+    }
+  }
+  int port() const { return port_; }
+
+ private:
+  grpc::AsyncGenericService service_;
+  std::unique_ptr<grpc::ServerCompletionQueue> cq_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+};
+
+// Several servers: the first entry takes the stream and never answers (a hung replica), the second serves.
+// The client gives the first up after welcome_timeout_s and is served by the second; when that one goes away
+// it tries the second once more (it had served), then the third, which serves.
+TEST(RobotClientTest, WithSeveralServersTheRobotMovesToOneThatServes) {
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / ("client-failover-" + std::to_string(::getpid()))).string();
+  std::filesystem::create_directories(dir);
+  HungServer hung;
+  ASSERT_NE(hung.port(), 0);
+  auto b = server::PaceServer::Start(ServerConfigOn("127.0.0.1:0", dir + "/b.db"));
+  ASSERT_TRUE(b.ok()) << b.status().ToString();
+  ASSERT_TRUE((*b)->WaitUntilReady(std::chrono::seconds(120)).ok());
+  auto c = server::PaceServer::Start(ServerConfigOn("127.0.0.1:0", dir + "/c.db"));
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  ASSERT_TRUE((*c)->WaitUntilReady(std::chrono::seconds(120)).ok());
+  const std::string hung_at = "127.0.0.1:" + std::to_string(hung.port());
+  const std::string b_at = "127.0.0.1:" + std::to_string((*b)->port());
+  const std::string c_at = "127.0.0.1:" + std::to_string((*c)->port());
+
+  ClientConfig cfg;
+  cfg.server = hung_at + "," + b_at + "," + c_at;
+  cfg.robot_id = "rover";
+  cfg.observation_rate_hz = 20.0;
+  cfg.forecast_stale_s = 5.0;
+  cfg.reconnect_initial_backoff_s = 0.05;
+  cfg.reconnect_max_backoff_s = 0.2;
+  cfg.welcome_timeout_s = 0.5;
+  auto client = RobotClient::Create(cfg);
+  ASSERT_TRUE(client.ok()) << client.status().ToString();
+  const auto t0 = std::chrono::steady_clock::now();
+  (*client)->Start();
+  ASSERT_TRUE(DriveUntil(**client, [&] { return (*client)->FreshForecast().has_value(); }));
+  const double first_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ((*client)->status().server, b_at);
+  EXPECT_EQ((*client)->status().connects, 1);
+  EXPECT_EQ((*client)->status().last_error, hung_at + ": no welcome within 0.5 s");
+  // It gave the silent one up after its welcome timeout, not gRPC's 20 s connect timeout.
+  EXPECT_GE(first_s, cfg.welcome_timeout_s);
+  EXPECT_LT(first_s, 10.0);
+
+  (*b)->Shutdown();
+  b->reset();
+  const uint64_t before = (*client)->status().forecasts_received;
+  ASSERT_TRUE(DriveUntil(**client, [&] {
+    return (*client)->status().forecasts_received > before && (*client)->FreshForecast().has_value();
+  }));
+  // b once more (it had served), then the next entry, c; the silent one is not reached in between.
+  EXPECT_EQ((*client)->status().server, c_at);
+  EXPECT_EQ((*client)->status().connects, 2);
+  (*client)->Stop();
+  (*c)->Shutdown();
+  std::filesystem::remove_all(dir);
 }
 
 TEST(RobotClientTest, EmergencyStopGivesAZeroCommand) {

@@ -12,6 +12,13 @@
 //   auto f = (*client)->FreshForecast();                      // nullopt when stale / none / disconnected
 //   if ((*client)->emergency_stopped()) StopMotors();
 //
+// Several servers: ClientConfig::server may name the replicas of one fleet, "a:50051,b:50051". The client
+// holds one stream at a time. When it ends, the same server is tried again first if it had welcomed the
+// robot, else the next in the list; a server that accepts the connection but sends no welcome within
+// welcome_timeout_s counts as failed. The wait before an attempt doubles (reconnect_initial_backoff_s up to
+// reconnect_max_backoff_s) only after every server has failed in a row, so with one replica down the robot
+// is on another within about two short waits. ClientStatus::server says which one it is on.
+//
 // Threading: every method is thread-safe; two internal threads (stream writer/reconnect, stream reader).
 #pragma once
 
@@ -64,6 +71,7 @@ struct ClientInstruction {
 
 struct ClientStatus {
   bool connected = false;  // welcome received on the current stream
+  std::string server;      // the server of the current (or last) stream, one entry of ClientConfig::server
   int connects = 0;        // streams that reached welcome
   std::string last_error;  // why the last stream ended / failed
   uint64_t observations_sent = 0;
