@@ -19,6 +19,8 @@ PACKAGES=(
   # learning: C++ inference and Python training (Debian's torch needs OpenBLAS to be fast)
   libtorch-dev python3-torch python3-numpy python3-grpcio python3-protobuf python3-tqdm
   libopenblas0-openmp
+  # the deploy check (tests/layout/check_deploy.py) reads the compose and Kubernetes files
+  python3-yaml
   # fuzzing (libFuzzer ships with clang); the format check (tests/layout/check_format.sh)
   clang clang-format
   # the supervisor console's browser test (tests/console): headless Chromium driven from Node.js

@@ -24,5 +24,12 @@ function(pace_add_readme_flags_test)
                      ${CMAKE_RUNTIME_OUTPUT_DIRECTORY} ${PACE_PYTHON})
     set_tests_properties(layout.readme_flags PROPERTIES TIMEOUT 300)
   endif()
+  # The deploy rule (check_deploy.py): deploy/'s flags, ports, probes and environment agree with the
+  # binaries, and the image's runtime packages install on Debian 12 (apt-get --simulate).
+  if(TARGET pace-server AND TARGET pace-robot AND TARGET pace-oracle)
+    add_test(NAME layout.deploy COMMAND ${PACE_PYTHON} ${CMAKE_CURRENT_FUNCTION_LIST_DIR}/check_deploy.py
+                                        ${PROJECT_SOURCE_DIR} ${CMAKE_RUNTIME_OUTPUT_DIRECTORY})
+    set_tests_properties(layout.deploy PROPERTIES TIMEOUT 300)
+  endif()
 endfunction()
 cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL pace_add_readme_flags_test)
