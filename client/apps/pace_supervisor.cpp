@@ -120,13 +120,21 @@ int Estop(const FleetChannel& fleet, const std::vector<std::string>& robots, boo
   std::cout << "emergency stop " << (engage ? "engaged" : "cleared") << " for";
   for (const auto& r : resp.robot_ids()) std::cout << " " << r;
   std::cout << "\n";
+  // Robots another replica holds did not get the stop from this one.
+  int rc = 0;
+  for (const auto& [robot, replica] : resp.held_elsewhere()) {
+    std::cerr
+        << "pace-supervisor: warning: " << robot << " is connected to replica " << replica
+        << ": the stop is recorded but did not reach it from this server; send it through that replica\n";
+    rc = 3;
+  }
   // The robots have the stop; the server could not store it, so a restart would forget it.
   if (!resp.store_error().empty()) {
     std::cerr << "pace-supervisor: warning: the stop reached the robots but was not recorded: "
               << resp.store_error() << "\n";
     return 3;
   }
-  return 0;
+  return rc;
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <set>
 
 #include "pace/core/clock.h"
 
@@ -167,6 +168,8 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
   const std::vector<std::string> targets = core_.Targets(req.all_robots, req.robot_ids);
   if (targets.empty()) return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
   const int64_t now = UnixNowNs();
+  // A robot another replica holds would never hear of a note accepted here: refused, saying where it is.
+  const std::map<std::string, RobotPresence> elsewhere = HeldElsewhere(targets);
   NoteOutcome out;
   out.instruction_id = req.instruction_id.empty()
                            ? "i-" + std::to_string(now) + "-" + std::to_string(next_id_.fetch_add(1))
@@ -177,6 +180,12 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
   std::map<std::string, Status> unreadable;
   std::vector<std::string> reservable;
   for (const std::string& robot : targets) {
+    if (auto e = elsewhere.find(robot); e != elsewhere.end()) {
+      unreadable[robot] = FailedPreconditionError(
+          "robot \"" + robot + "\" is connected to replica \"" + e->second.replica +
+          "\"; send its notes through that replica (replicas do not deliver each other's notes yet)");
+      continue;
+    }
     if (!req.instruction_id.empty()) {
       StatusOr<std::optional<TrackedNote>> old = store_->LoadNote(out.instruction_id, robot);
       if (!old.ok()) {
@@ -198,8 +207,10 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
       reserved.erase(reserved.begin());
       continue;
     }
-    spdlog::error("fleet: note {} for {} not accepted: {}", out.instruction_id, robot,
-                  bad->second.ToString());
+    if (!elsewhere.count(robot)) {
+      spdlog::error("fleet: note {} for {} not accepted: {}", out.instruction_id, robot,
+                    bad->second.ToString());
+    }
     NoteResult r;
     r.robot_id = robot;
     r.state = NoteState::kRejected;
@@ -228,6 +239,7 @@ StatusOr<EstopOutcome> FleetHub::EmergencyStop(bool engage, const std::string& r
   const std::vector<std::string> targets = core_.Targets(all_robots, robot_ids);
   if (targets.empty()) return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
   EstopOutcome out;
+  for (auto& [robot, p] : HeldElsewhere(targets)) out.elsewhere[robot] = p.replica;
   FleetEffects fx = core_.EmergencyStop(engage, reason, targets, UnixNowNs(), &out.robot_ids);
   std::vector<std::pair<std::string, EstopRecord>> stops = std::move(fx.estops);
   fx.estops.clear();
@@ -244,6 +256,7 @@ StatusOr<EstopOutcome> FleetHub::EmergencyStop(bool engage, const std::string& r
 }
 
 void FleetHub::StartExpiryClock() {
+  if (!options_.replica_id.empty() && store_->shared()) presence_ = std::thread([this] { PresenceLoop(); });
   clock_ = std::thread([this] {
     std::unique_lock<std::mutex> lock(clock_mu_);
     const auto period = std::chrono::milliseconds(options_.expiry_period_ms);
@@ -256,6 +269,63 @@ void FleetHub::StartExpiryClock() {
   });
 }
 
+std::map<std::string, RobotPresence> FleetHub::HeldElsewhere(const std::vector<std::string>& ids) {
+  std::map<std::string, RobotPresence> out;
+  if (options_.replica_id.empty() || !store_->shared()) return out;
+  std::vector<std::string> absent;
+  for (const std::string& id : ids) {
+    const std::optional<RobotSnapshot> here = core_.Find(id);
+    if (!here || !here->connected) absent.push_back(id);
+  }
+  if (absent.empty()) return out;
+  StatusOr<std::map<std::string, RobotPresence>> present = store_->LoadPresence(absent);
+  if (!present.ok()) {
+    spdlog::error("fleet: cannot read robot presence: {}", present.status().ToString());
+    return out;
+  }
+  for (auto& [id, p] : *present) {
+    if (p.replica != options_.replica_id) out[id] = std::move(p);
+  }
+  return out;
+}
+
+// Once a period: the robots this replica holds are written with a fresh expiry; one it held the period
+// before and holds no more is cleared (if it is still this replica's entry). On its own thread, so a slow
+// store delays nothing else; at shutdown every entry of this replica is cleared.
+void FleetHub::PresenceLoop() {
+  std::set<std::string> published;
+  const int ttl_ms = 5 * options_.presence_period_ms;
+  std::unique_lock<std::mutex> lock(clock_mu_);
+  for (;;) {
+    const bool stopping = stop_clock_;
+    lock.unlock();
+    std::vector<std::pair<std::string, RobotPresence>> held;
+    std::set<std::string> now_held;
+    if (!stopping) {
+      for (const RobotSnapshot& r : core_.List()) {
+        if (!r.connected) continue;
+        held.push_back(
+            {r.robot_id, {options_.replica_id, r.last_seen_unix_ns, r.observed, r.pose, r.velocity}});
+        now_held.insert(r.robot_id);
+      }
+    }
+    if (Status s = store_->SavePresence(held, ttl_ms); !s.ok()) {
+      spdlog::error("fleet: robot presence not written: {}", s.ToString());
+    }
+    for (const std::string& id : published) {
+      if (now_held.count(id)) continue;
+      if (Status s = store_->ClearPresence(id, options_.replica_id); !s.ok()) {
+        spdlog::error("fleet: presence of {} not cleared: {}", id, s.ToString());
+      }
+    }
+    published = std::move(now_held);
+    lock.lock();
+    if (stopping) return;
+    clock_cv_.wait_for(lock, std::chrono::milliseconds(options_.presence_period_ms),
+                       [&] { return stop_clock_; });
+  }
+}
+
 void FleetHub::StopClock() {
   {
     std::lock_guard<std::mutex> lock(clock_mu_);
@@ -263,6 +333,7 @@ void FleetHub::StopClock() {
   }
   clock_cv_.notify_all();
   if (clock_.joinable()) clock_.join();
+  if (presence_.joinable()) presence_.join();
 }
 
 void FleetHub::Shutdown() {

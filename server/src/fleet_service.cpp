@@ -1,6 +1,7 @@
 #include "fleet_service.h"
 
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -632,7 +633,23 @@ class FleetServiceImpl final : public v1::Fleet::CallbackService {
                                        v1::ListRobotsResponse* resp) override {
     return Unary(ctx, "ListRobots", [&] {
       const int64_t now = UnixNowNs();
-      for (const RobotSnapshot& r : fleet_->core().List()) ToProto(r, now, resp->add_robots());
+      const std::vector<RobotSnapshot> robots = fleet_->core().List();
+      std::vector<std::string> ids;
+      for (const RobotSnapshot& r : robots) ids.push_back(r.robot_id);
+      const std::map<std::string, RobotPresence> elsewhere = fleet_->hub->HeldElsewhere(ids);
+      for (RobotSnapshot r : robots) {
+        auto e = elsewhere.find(r.robot_id);
+        if (e != elsewhere.end()) {  // its stream is on another replica: that one's telemetry
+          r.connected = true;
+          r.last_seen_unix_ns = e->second.last_seen_unix_ns;
+          r.observed = e->second.observed;
+          r.pose = e->second.pose;
+          r.velocity = e->second.velocity;
+        }
+        v1::RobotStatus* out = resp->add_robots();
+        ToProto(r, now, out);
+        if (e != elsewhere.end()) out->set_replica(e->second.replica);
+      }
       return Status::Ok();
     });
   }
@@ -672,6 +689,7 @@ class FleetServiceImpl final : public v1::Fleet::CallbackService {
                             fleet_->hub->EmergencyStop(req->engage(), req->reason(), req->all_robots(), ids));
       for (const std::string& id : out.robot_ids) resp->add_robot_ids(id);
       // The stop reached the robots; the supervisor learns that it could not be recorded.
+      for (const auto& [robot, replica] : out.elsewhere) (*resp->mutable_held_elsewhere())[robot] = replica;
       if (!out.stored.ok()) {
         resp->set_store_error(out.stored.message());
         ctx->AddTrailingMetadata("pace-store-error", out.stored.message());
@@ -791,6 +809,13 @@ StatusOr<std::unique_ptr<FleetService>> FleetService::Create(const FleetDeps& de
   options.core.max_active_notes_per_robot = deps.config.max_active_notes_per_robot;
   options.core.latency_alert_ms = deps.config.latency_alert_ms;
   options.max_instruction_ttl_s = deps.config.max_instruction_ttl_s;
+  options.replica_id = deps.config.replica_id;
+  if (options.replica_id.empty() && !deps.config.fleet_redis.empty()) {
+    char host[256] = "pace-server";
+    ::gethostname(host, sizeof host - 1);
+    options.replica_id = std::string(host) + "-" + std::to_string(::getpid());
+  }
+  if (!deps.config.fleet_redis.empty()) spdlog::info("fleet: replica \"{}\"", options.replica_id);
   PACE_ASSIGN_OR_RETURN(
       fleet->hub, FleetHub::Create(options, fleet->auth.robot_ids(), std::move(store), &fleet->watchers));
   fleet->hub->StartExpiryClock();

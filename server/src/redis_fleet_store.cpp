@@ -37,6 +37,20 @@ redis.call('SADD', KEYS[2], ARGV[4])
 return 1
 )lua";
 
+// KEYS: robot. ARGV: ttl_ms, then the hash's field/value pairs. Replaces the hash and sets its expiry.
+constexpr const char* kSavePresence = R"lua(
+redis.call('DEL', KEYS[1])
+redis.call('HSET', KEYS[1], unpack(ARGV, 2))
+redis.call('PEXPIRE', KEYS[1], ARGV[1])
+return 1
+)lua";
+
+// KEYS: robot. ARGV: replica. Deletes the presence only while that replica holds it.
+constexpr const char* kClearPresence = R"lua(
+if redis.call('HGET', KEYS[1], 'replica') == ARGV[1] then return redis.call('DEL', KEYS[1]) end
+return 0
+)lua";
+
 std::map<std::string, std::string> Fields(const redisReply* r) {
   std::map<std::string, std::string> out;
   if (r == nullptr || r->type != REDIS_REPLY_ARRAY) return out;
@@ -57,6 +71,11 @@ std::string Text(const std::map<std::string, std::string>& f, const std::string&
   return it == f.end() ? "" : it->second;
 }
 
+double Double(const std::map<std::string, std::string>& f, const std::string& k) {
+  auto it = f.find(k);
+  return it == f.end() ? 0.0 : std::strtod(it->second.c_str(), nullptr);
+}
+
 std::string Real(double v) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -71,6 +90,59 @@ class RedisFleetStore final : public FleetStore {
   }
 
   Status Ping() { return Command({"PING"}).status(); }
+
+  bool shared() const override { return true; }
+
+  Status SavePresence(const std::vector<std::pair<std::string, RobotPresence>>& present,
+                      int ttl_ms) override {
+    for (const auto& [robot, p] : present) {
+      PACE_RETURN_IF_ERROR(Command({"EVAL",
+                                    kSavePresence,
+                                    "1",
+                                    config_.key_prefix + "robot:" + robot,
+                                    std::to_string(ttl_ms),
+                                    "replica",
+                                    p.replica,
+                                    "last_seen_unix_ns",
+                                    std::to_string(p.last_seen_unix_ns),
+                                    "observed",
+                                    p.observed ? "1" : "0",
+                                    "x",
+                                    Real(p.pose.x),
+                                    "y",
+                                    Real(p.pose.y),
+                                    "theta",
+                                    Real(p.pose.theta),
+                                    "v",
+                                    Real(p.velocity.v),
+                                    "omega",
+                                    Real(p.velocity.omega)})
+                               .status());
+    }
+    return Status::Ok();
+  }
+
+  Status ClearPresence(const std::string& robot, const std::string& replica) override {
+    return Command({"EVAL", kClearPresence, "1", config_.key_prefix + "robot:" + robot, replica}).status();
+  }
+
+  StatusOr<std::map<std::string, RobotPresence>> LoadPresence(
+      const std::vector<std::string>& robots) override {
+    std::map<std::string, RobotPresence> out;
+    for (const std::string& robot : robots) {
+      PACE_ASSIGN_OR_RETURN(Reply r, Command({"HGETALL", config_.key_prefix + "robot:" + robot}));
+      if (r->elements == 0) continue;
+      const auto f = Fields(r.get());
+      RobotPresence p;
+      p.replica = Text(f, "replica");
+      p.last_seen_unix_ns = Int(f, "last_seen_unix_ns");
+      p.observed = Int(f, "observed") != 0;
+      p.pose = {Double(f, "x"), Double(f, "y"), Double(f, "theta")};
+      p.velocity = {Double(f, "v"), Double(f, "omega")};
+      out[robot] = p;
+    }
+    return out;
+  }
 
   Status SaveNote(const TrackedNote& n) override {
     const std::string key = NoteKey(n.instruction_id, n.robot_id);

@@ -58,6 +58,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--fleet-redis", config.fleet_redis,
                  "Redis HOST:PORT for the fleet's notes, audit and stops instead of --fleet-db");
+  app.add_option("--replica-id", config.replica_id,
+                 "this replica's name among those sharing --fleet-redis (empty: HOSTNAME-PID)");
   app.add_option("--fleet-redis-prefix", config.fleet_redis_prefix, "prefix of every Redis key")
       ->capture_default_str();
   app.add_option("--max-instruction-ttl-s", config.max_instruction_ttl_s, "largest SendInstruction ttl_s")

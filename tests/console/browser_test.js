@@ -125,7 +125,10 @@ async function main() {
     // pixels, its walls hundreds.
     ok(pixels.l1free > 2000, `Level-1 free cells are drawn (${pixels.l1free} px)`);
     ok(pixels.l1occ > 200, `Level-1 walls are drawn (${pixels.l1occ} px)`);
-    ok(pixels.near > 5000, `the area around the robot is not blank (${pixels.near} of 14400 px)`);
+    // The 120 x 120 px square round the robot: where the robot is least surrounded, at its start 1 m from
+    // the corridor's closed end, it holds the 2 m corridor from 1 m behind to 3 m ahead: 80 x 40 px free
+    // plus the walls, about 3400 px; further along, 120 x 40 px and more. Blank (no map drawn) is 0.
+    ok(pixels.near > 3000, `the area around the robot is not blank (${pixels.near} of 14400 px)`);
 
     // A note: a nonsense text shows the parser's error and cannot be sent; a real one is parsed, then sent.
     await page.type('#note', 'flibber wobble');

@@ -56,7 +56,8 @@ if(PACE_BUILD_MODELS)
   # pace-server SIGKILLed during delivery and a batch, restarted on the same database.
   pace_add_test(server_kill_test SOURCES server_kill_test.cpp LIBS pace::server pace::proto
                 PROPERTIES FIXTURES_REQUIRED test_model TIMEOUT 300)
-  target_compile_definitions(server_kill_test PRIVATE PACE_SERVER_BIN="$<TARGET_FILE:pace-server>")
+  target_compile_definitions(server_kill_test PRIVATE PACE_SERVER_BIN="$<TARGET_FILE:pace-server>"
+                                                      PACE_REDIS_SERVER="${PACE_REDIS_SERVER}")
   add_dependencies(server_kill_test pace-server)
   # Hostile clients (server/README.md, "Hostile clients"); prints the good robot's forecast p50/p99.
   pace_add_test(hostile_client_test SOURCES hostile_client_test.cpp LIBS pace::server pace::proto

@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <thread>
 
 #include "../support/redis_server.h"
 #include "pace/server/config.h"
@@ -199,6 +200,54 @@ TEST(RedisFleetStoreTest, NothingAcknowledgedIsLostWhenRedisIsKilledAndRestarted
   ASSERT_TRUE(active.ok()) << active.status().ToString();
   EXPECT_EQ(active->size(), 50u);
   EXPECT_TRUE((*store)->LoadEstops()->at("r1").engaged);
+}
+
+// Presence (fleet_store.h): written with an expiry, cleared only by the replica that holds it, read back
+// with its telemetry; robots without an entry are absent from the answer.
+TEST(RedisFleetStoreTest, PresenceExpiresAndIsClearedOnlyByItsHolder) {
+  TempDir dir;
+  testing::RedisServer redis(PACE_REDIS_SERVER, dir.path.string());
+  ASSERT_EQ(redis.Start(), "");
+  RedisStoreConfig c;
+  c.address = redis.address();
+  auto store = OpenRedisFleetStore(c);
+  ASSERT_TRUE(store.ok()) << store.status().ToString();
+  EXPECT_TRUE((*store)->shared());
+  RobotPresence p{"A", 123, true, Pose2D{1.5, -2.0, 0.25}, Twist2D{0.75, -0.1}};
+  ASSERT_TRUE((*store)->SavePresence({{"r1", p}}, 60000).ok());
+  auto got = (*store)->LoadPresence({"r1", "r2"});
+  ASSERT_TRUE(got.ok()) << got.status().ToString();
+  ASSERT_EQ(got->size(), 1u);
+  const RobotPresence& q = got->at("r1");
+  EXPECT_EQ(q.replica, "A");
+  EXPECT_EQ(q.last_seen_unix_ns, 123);
+  EXPECT_TRUE(q.observed);
+  EXPECT_EQ(q.pose.x, 1.5);  // %.17g round-trips a double exactly
+  EXPECT_EQ(q.pose.y, -2.0);
+  EXPECT_EQ(q.pose.theta, 0.25);
+  EXPECT_EQ(q.velocity.v, 0.75);
+  EXPECT_EQ(q.velocity.omega, -0.1);
+  // Another replica's clear leaves it; the holder's removes it.
+  ASSERT_TRUE((*store)->ClearPresence("r1", "B").ok());
+  EXPECT_EQ((*store)->LoadPresence({"r1"})->size(), 1u);
+  ASSERT_TRUE((*store)->ClearPresence("r1", "A").ok());
+  EXPECT_TRUE((*store)->LoadPresence({"r1"})->empty());
+  // Not written again: gone after its expiry (200 ms; Redis expires keys on access).
+  ASSERT_TRUE((*store)->SavePresence({{"r2", p}}, 200).ok());
+  EXPECT_EQ((*store)->LoadPresence({"r2"})->size(), 1u);
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  EXPECT_TRUE((*store)->LoadPresence({"r2"})->empty());
+}
+
+TEST(SqliteFleetStoreTest, KeepsNoPresence) {
+  TempDir dir;
+  auto store = OpenSqliteFleetStore((dir.path / "f.db").string());
+  ASSERT_TRUE(store.ok());
+  EXPECT_FALSE((*store)->shared());
+  RobotPresence p;
+  p.replica = "A";
+  ASSERT_TRUE((*store)->SavePresence({{"r1", p}}, 60000).ok());
+  EXPECT_TRUE((*store)->LoadPresence({"r1"})->empty());
 }
 
 TEST(RedisFleetStoreTest, OpeningAServerThatIsNotThereNamesTheSetting) {

@@ -5,6 +5,7 @@
 //   after it reconnects, once each; a note whose answer was lost with the server is asked about again by
 //   its id, and its answer must match what the robot gets.
 // - started on a database the operating system will not let it write.
+// - two replicas sharing one Redis, one of them SIGKILLed.
 // Every wait has a deadline.
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
@@ -15,6 +16,7 @@
 #include <atomic>
 #include <chrono>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -22,6 +24,7 @@
 
 #include "../support/child_process.h"
 #include "../support/fleet_fixture.h"
+#include "../support/redis_server.h"
 #include "pace/v1/fleet.grpc.pb.h"
 
 namespace pace::server {
@@ -32,19 +35,33 @@ using namespace fleet_test;  // NOLINT(build/namespaces): the fixture is this fi
 // pace-server as its own process, on a fixed port so that robots can come back to the same address.
 class ServerProcess {
  public:
-  ServerProcess(const Env& env, int port) : env_(env), port_(port) {}
+  // `extra`: more command-line arguments; `log`: the log's name in env.dir.
+  ServerProcess(const Env& env, int port, std::vector<std::string> extra = {}, std::string log = "server.log")
+      : env_(env), port_(port), extra_(std::move(extra)), log_(std::move(log)) {}
   // Starts it (as user `uid` when > 0; see ChildProcess::Start) and waits until the Fleet service answers
   // the supervisor. "" or why not.
   std::string Start(uid_t uid = 0) {
-    std::string why = process_.Start(
-        {PACE_SERVER_BIN, "--listen", "127.0.0.1:" + std::to_string(port_), "--metrics-listen", "", "--model",
-         env_.config.model_path, "--auth-file", env_.config.auth_file, "--fleet-db",
-         env_.config.fleet_db_path, "--max-active-notes", "1000", "--threads", "1"},
-        env_.dir + "/server.log", uid);
+    std::vector<std::string> args = {PACE_SERVER_BIN,
+                                     "--listen",
+                                     "127.0.0.1:" + std::to_string(port_),
+                                     "--metrics-listen",
+                                     "",
+                                     "--model",
+                                     env_.config.model_path,
+                                     "--auth-file",
+                                     env_.config.auth_file,
+                                     "--fleet-db",
+                                     env_.config.fleet_db_path,
+                                     "--max-active-notes",
+                                     "1000",
+                                     "--threads",
+                                     "1"};
+    args.insert(args.end(), extra_.begin(), extra_.end());
+    std::string why = process_.Start(args, env_.dir + "/" + log_, uid);
     if (!why.empty()) return why;
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
     while (std::chrono::steady_clock::now() < deadline) {
-      if (!process_.Running()) return "pace-server exited at start (see " + env_.dir + "/server.log)";
+      if (!process_.Running()) return "pace-server exited at start (see " + env_.dir + "/" + log_ + ")";
       v1::ListRobotsResponse list;
       if (SupervisorListRobots(port_, &list).ok()) return "";
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -56,6 +73,8 @@ class ServerProcess {
  private:
   const Env& env_;
   const int port_;
+  const std::vector<std::string> extra_;
+  const std::string log_;
   testing::ChildProcess process_;
 };
 
@@ -238,6 +257,95 @@ TEST(ServerKillTest, OnAReadOnlyDatabaseNotesAreRejectedAndEmergencyStopsStillRe
     forecast = r1.Count([](const v1::FleetMessage& m) { return m.has_forecast(); }) > 0;
   }
   EXPECT_TRUE(forecast);
+}
+
+// `robot`'s status in `port`'s ListRobots, or nullopt when it is not listed or the call fails.
+std::optional<v1::RobotStatus> StatusOn(int port, const std::string& robot) {
+  v1::ListRobotsResponse list;
+  if (!SupervisorListRobots(port, &list).ok()) return std::nullopt;
+  for (const v1::RobotStatus& r : list.robots()) {
+    if (r.robot_id() == robot) return r;
+  }
+  return std::nullopt;
+}
+
+// Polls `port`'s ListRobots until `want(status of r1)` or 15 s.
+template <typename Pred>
+bool WaitForStatus(int port, Pred want) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(15);
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::optional<v1::RobotStatus> s = StatusOn(port, "r1");
+    if (s && want(*s)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return false;
+}
+
+// Two replicas on one Redis (server/README.md, "Several replicas"). What is there: presence. Each replica
+// writes which robots it holds about once a second, with an expiry of 5 s. ListRobots on either replica
+// shows the robot connected, naming the other replica when that one holds it. A note sent through the
+// replica that does not hold the robot is REJECTED, naming the holder (it could not reach the robot). An
+// emergency stop through it answers held_elsewhere for that robot. When the holder is SIGKILLed, its entry
+// expires and the robot shows disconnected until it reconnects, to the other replica.
+TEST(ServerKillTest, ReplicasSharingRedisShowEveryRobotAndSayWhereItIs) {
+  Env env;
+  testing::RedisServer redis(PACE_REDIS_SERVER, env.dir);
+  ASSERT_EQ(redis.Start(), "");
+  const int port_a = testing::FreeLoopbackPort(), port_b = testing::FreeLoopbackPort();
+  ASSERT_TRUE(port_a != 0 && port_b != 0 && port_a != port_b);
+  ServerProcess a(env, port_a, {"--fleet-redis", redis.address(), "--replica-id", "A"}, "a.log");
+  ServerProcess b(env, port_b, {"--fleet-redis", redis.address(), "--replica-id", "B"}, "b.log");
+  ASSERT_EQ(a.Start(), "");
+  ASSERT_EQ(b.Start(), "");
+
+  {
+    TestRobot r1(port_a, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
+    ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+    ASSERT_TRUE(r1.Write(Observation(1, 2.5)));
+    EXPECT_TRUE(WaitForStatus(port_b, [](const v1::RobotStatus& s) {
+      return s.connected() && s.replica() == "A";
+    })) << "replica B never showed r1 connected to A";
+    std::optional<v1::RobotStatus> on_a = StatusOn(port_a, "r1");
+    ASSERT_TRUE(on_a);
+    EXPECT_TRUE(on_a->connected());
+    EXPECT_EQ(on_a->replica(), "") << "A holds it itself";
+    std::optional<v1::RobotStatus> r2_on_b = StatusOn(port_b, "r2");
+    ASSERT_TRUE(r2_on_b);
+    EXPECT_FALSE(r2_on_b->connected()) << "r2 is connected nowhere";
+
+    std::string why;
+    EXPECT_EQ(SendNote(port_b, "through-b", &why), v1::DELIVERY_STATE_REJECTED);
+    EXPECT_NE(why.find("replica \"A\""), std::string::npos) << why;
+    EXPECT_EQ(SendNote(port_a, "through-a", &why), v1::DELIVERY_STATE_ACCEPTED) << why;
+    EXPECT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) {
+      return m.has_instructions() && m.instructions().instructions_size() == 1 &&
+             m.instructions().instructions(0).instruction_id() == "through-a";
+    }));
+
+    auto stub = Stub(port_b);
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", "Bearer sup");
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    v1::EmergencyStopRequest req;
+    req.set_engage(true);
+    req.add_robot_ids("r1");
+    req.set_reason("through the other replica");
+    v1::EmergencyStopResponse stop;
+    ASSERT_TRUE(stub->EmergencyStop(&ctx, req, &stop).ok());
+    ASSERT_EQ(stop.held_elsewhere().count("r1"), 1u);
+    EXPECT_EQ(stop.held_elsewhere().at("r1"), "A");
+
+    a.Kill();
+    // A's entry expires within its 5 s (no one clears it).
+    EXPECT_TRUE(WaitForStatus(port_b, [](const v1::RobotStatus& s) { return !s.connected(); }))
+        << "r1 still shows connected to a dead replica";
+  }
+  TestRobot back(port_b, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
+  ASSERT_TRUE(back.WaitFor(IsWelcome()));
+  EXPECT_TRUE(
+      WaitForStatus(port_b, [](const v1::RobotStatus& s) { return s.connected() && s.replica().empty(); }));
+  std::string why;
+  EXPECT_EQ(SendNote(port_b, "after-failover", &why), v1::DELIVERY_STATE_ACCEPTED) << why;
 }
 
 }  // namespace

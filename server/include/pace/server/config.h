@@ -65,6 +65,9 @@ struct ServerConfig {
   std::string fleet_redis;
   // Every Redis key of this fleet starts with it.
   std::string fleet_redis_prefix = "pace:";
+  // This replica's name among those sharing fleet_redis (robot presence, server/README.md "Several
+  // replicas"); empty = "<hostname>-<pid>". Unused with SQLite.
+  std::string replica_id;
 
   // The Language service's optional language-model backend (pace/language/llm_interpreter.h): off by
   // default, then the deterministic parser alone answers ParseInstruction. Fleet.SendInstruction always

@@ -57,6 +57,10 @@ struct FleetHubOptions {
   FleetCoreOptions core;
   double max_instruction_ttl_s = 600.0;  // SendInstruction ttl_s above this is refused
   int expiry_period_ms = 100;            // how often ttls are checked (a note expires at most this late)
+  // Presence, with a store that replicas share (FleetStore::shared): this replica's name, and how often it
+  // writes which robots it holds (each entry expires after 5 periods unless written again). Empty: none.
+  std::string replica_id;
+  int presence_period_ms = 1000;
 };
 
 // One SendInstruction, already parsed.
@@ -77,6 +81,9 @@ struct NoteOutcome {
 struct EstopOutcome {
   std::vector<std::string> robot_ids;  // robots whose stop state was set
   Status stored;                       // the store's error when the stop could not be recorded
+  // Robots whose stream another replica holds, with its name: their stop is set and recorded here, but
+  // this replica cannot push it to them (server/README.md, "Several replicas").
+  std::map<std::string, std::string> elsewhere;
 };
 
 class FleetHub {
@@ -109,6 +116,11 @@ class FleetHub {
                                        const std::vector<std::string>& robot_ids);
 
   void StartExpiryClock();
+
+  // Robots of `ids` whose stream another replica holds now (not this one), with their presence. Empty
+  // without presence, or when the store cannot be read (logged).
+  std::map<std::string, RobotPresence> HeldElsewhere(const std::vector<std::string>& ids);
+  const std::string& replica_id() const { return options_.replica_id; }
   // Stops the clock, closes every robot link (UNAVAILABLE) and writes what is queued; writes after it are
   // made on the caller's thread. Idempotent.
   void Shutdown();
@@ -135,6 +147,8 @@ class FleetHub {
   std::condition_variable clock_cv_;
   bool stop_clock_ = false;
   std::thread clock_;
+  std::thread presence_;  // PresenceLoop, with the clock, when there is presence
+  void PresenceLoop();
 
   std::mutex write_mu_;
   std::condition_variable write_cv_;                                          // something to write, or stop

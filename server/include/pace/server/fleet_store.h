@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "pace/core/pose.h"
 #include "pace/core/status.h"
 #include "pace/server/fleet_instructions.h"
 
@@ -44,9 +45,40 @@ struct EstopRecord {
   uint64_t revision = 0;  // bumped on every change; see the header comment
 };
 
+// Which replica holds a robot's stream, for the replicas that share a store (server/README.md, "Several
+// replicas"): written by the holder about once a second, gone when it expires or the holder clears it.
+struct RobotPresence {
+  std::string replica;            // FleetHubOptions::replica_id of the holder
+  int64_t last_seen_unix_ns = 0;  // the holder's clock
+  bool observed = false;          // pose and velocity are from an accepted observation
+  Pose2D pose;
+  Twist2D velocity;
+};
+
 class FleetStore {
  public:
   virtual ~FleetStore() = default;
+
+  // Presence. A store that is not shared (SQLite: one process) keeps none; these are then no-ops.
+  virtual bool shared() const { return false; }
+  // Writes each robot's presence, expiring after ttl_ms unless written again.
+  virtual Status SavePresence(const std::vector<std::pair<std::string, RobotPresence>>& present, int ttl_ms) {
+    (void)present;
+    (void)ttl_ms;
+    return Status::Ok();
+  }
+  // Removes the robot's presence if `replica` still holds it (a newer holder's stays).
+  virtual Status ClearPresence(const std::string& robot_id, const std::string& replica) {
+    (void)robot_id;
+    (void)replica;
+    return Status::Ok();
+  }
+  // The presence of those of `robot_ids` that have one.
+  virtual StatusOr<std::map<std::string, RobotPresence>> LoadPresence(
+      const std::vector<std::string>& robot_ids) {
+    (void)robot_ids;
+    return std::map<std::string, RobotPresence>{};
+  }
 
   // Insert, or replace the stored note when note.revision >= the stored revision (else a no-op).
   virtual Status SaveNote(const TrackedNote& note) = 0;

@@ -8,6 +8,7 @@
 //   active                          sorted set of the active notes' keys, scored by issue time
 //   audit                           stream: one entry per audit row (XADD; XRANGE reads it in order)
 //   estop:<robot>, estops           hash per latched stop; set of the robots that have one
+//   robot:<robot>                   hash: which replica holds the robot's stream (RobotPresence), expiring
 // The revision rule of fleet_store.h is applied inside Redis (a Lua script per write), so writes from
 // several threads or processes keep the newest state. A note write and its `active` entry change together.
 //
