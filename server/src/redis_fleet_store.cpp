@@ -51,6 +51,13 @@ if redis.call('HGET', KEYS[1], 'replica') == ARGV[1] then return redis.call('DEL
 return 0
 )lua";
 
+// KEYS: robots. Every robot's presence hash (empty when it has none), in one round trip.
+constexpr const char* kLoadPresence = R"lua(
+local out = {}
+for i, k in ipairs(KEYS) do out[i] = redis.call('HGETALL', k) end
+return out
+)lua";
+
 std::map<std::string, std::string> Fields(const redisReply* r) {
   std::map<std::string, std::string> out;
   if (r == nullptr || r->type != REDIS_REPLY_ARRAY) return out;
@@ -129,10 +136,15 @@ class RedisFleetStore final : public FleetStore {
   StatusOr<std::map<std::string, RobotPresence>> LoadPresence(
       const std::vector<std::string>& robots) override {
     std::map<std::string, RobotPresence> out;
-    for (const std::string& robot : robots) {
-      PACE_ASSIGN_OR_RETURN(Reply r, Command({"HGETALL", config_.key_prefix + "robot:" + robot}));
-      if (r->elements == 0) continue;
-      const auto f = Fields(r.get());
+    if (robots.empty()) return out;
+    std::vector<std::string> args = {"EVAL", kLoadPresence, std::to_string(robots.size())};
+    for (const std::string& robot : robots) args.push_back(config_.key_prefix + "robot:" + robot);
+    PACE_ASSIGN_OR_RETURN(Reply all, Command(args));
+    for (size_t i = 0; i < robots.size() && i < all->elements; ++i) {
+      const std::string& robot = robots[i];
+      const redisReply* r = all->element[i];
+      if (r->type != REDIS_REPLY_ARRAY || r->elements == 0) continue;
+      const auto f = Fields(r);
       RobotPresence p;
       p.replica = Text(f, "replica");
       p.last_seen_unix_ns = Int(f, "last_seen_unix_ns");
