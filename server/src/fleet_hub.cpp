@@ -239,12 +239,13 @@ StatusOr<EstopOutcome> FleetHub::EmergencyStop(bool engage, const std::string& r
   const std::vector<std::string> targets = core_.Targets(all_robots, robot_ids);
   if (targets.empty()) return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
   EstopOutcome out;
-  for (auto& [robot, p] : HeldElsewhere(targets)) out.elsewhere[robot] = p.replica;
   FleetEffects fx = core_.EmergencyStop(engage, reason, targets, UnixNowNs(), &out.robot_ids);
   std::vector<std::pair<std::string, EstopRecord>> stops = std::move(fx.estops);
   fx.estops.clear();
-  // The stops reach the robots (Run makes link stops first) before they are recorded.
+  // The stops reach the robots (Run makes link stops first) before anything asks the store: which robots
+  // another replica holds, then the records.
   Run(std::move(fx));
+  for (auto& [robot, p] : HeldElsewhere(targets)) out.elsewhere[robot] = p.replica;
   for (const auto& [robot, stop] : stops) {
     Status s = store_->SaveEstop(robot, stop);
     if (!s.ok()) {

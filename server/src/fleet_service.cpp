@@ -633,11 +633,11 @@ class FleetServiceImpl final : public v1::Fleet::CallbackService {
                                        v1::ListRobotsResponse* resp) override {
     return Unary(ctx, "ListRobots", [&] {
       const int64_t now = UnixNowNs();
-      const std::vector<RobotSnapshot> robots = fleet_->core().List();
+      std::vector<RobotSnapshot> robots = fleet_->core().List();
       std::vector<std::string> ids;
       for (const RobotSnapshot& r : robots) ids.push_back(r.robot_id);
       const std::map<std::string, RobotPresence> elsewhere = fleet_->hub->HeldElsewhere(ids);
-      for (RobotSnapshot r : robots) {
+      for (RobotSnapshot& r : robots) {
         auto e = elsewhere.find(r.robot_id);
         if (e != elsewhere.end()) {  // its stream is on another replica: that one's telemetry
           r.connected = true;

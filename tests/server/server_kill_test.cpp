@@ -99,6 +99,18 @@ v1::DeliveryState SendNote(int port, const std::string& id, std::string* message
   return resp.results(0).state();
 }
 
+// Whether the robot gets a forecast within 120 s, observing every 200 ms: a restarted server answers
+// observations UNAVAILABLE until its model has loaded. False too when a write fails.
+bool ForecastsFlow(TestRobot* robot) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  for (uint64_t s = 1; std::chrono::steady_clock::now() < deadline; ++s) {
+    if (!robot->Write(Observation(s, 0.0))) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    if (robot->Count([](const v1::FleetMessage& m) { return m.has_forecast(); }) > 0) return true;
+  }
+  return false;
+}
+
 // The ids in the robot's newest instruction list, with their repeat count.
 std::map<std::string, int> LatestList(TestRobot* robot) {
   std::map<std::string, int> ids;
@@ -185,14 +197,7 @@ TEST(ServerKillTest, AcceptedNotesSurviveASigkillDuringDeliveryAndABatchAndArriv
       "reached the robot after the restart, once each\n",
       accepted.size() - unanswered.size(), unanswered.size(), accepted.size());
   // Forecasts work again once the model has loaded (until then observations are answered UNAVAILABLE).
-  bool forecast = false;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  for (uint64_t s = 1; !forecast && std::chrono::steady_clock::now() < deadline; ++s) {
-    ASSERT_TRUE(back.Write(Observation(s, 0.0)));
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    forecast = back.Count([](const v1::FleetMessage& m) { return m.has_forecast(); }) > 0;
-  }
-  EXPECT_TRUE(forecast);
+  EXPECT_TRUE(ForecastsFlow(&back));
 }
 
 // The database file and its directory made read-only between two runs (as a disk remounted read-only, or a
@@ -249,14 +254,7 @@ TEST(ServerKillTest, OnAReadOnlyDatabaseNotesAreRejectedAndEmergencyStopsStillRe
   EXPECT_FALSE(r1.SawInstruction("after"));
 
   // Forecasts go on (once the model has loaded; until then observations are answered UNAVAILABLE).
-  bool forecast = false;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  for (uint64_t s = 1; !forecast && std::chrono::steady_clock::now() < deadline; ++s) {
-    ASSERT_TRUE(r1.Write(Observation(s, 0.0)));
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-    forecast = r1.Count([](const v1::FleetMessage& m) { return m.has_forecast(); }) > 0;
-  }
-  EXPECT_TRUE(forecast);
+  EXPECT_TRUE(ForecastsFlow(&r1));
 }
 
 // `robot`'s status in `port`'s ListRobots, or nullopt when it is not listed or the call fails.
@@ -267,18 +265,6 @@ std::optional<v1::RobotStatus> StatusOn(int port, const std::string& robot) {
     if (r.robot_id() == robot) return r;
   }
   return std::nullopt;
-}
-
-// Polls `port`'s ListRobots until `want(status of r1)` or 15 s.
-template <typename Pred>
-bool WaitForStatus(int port, Pred want) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(15);
-  while (std::chrono::steady_clock::now() < deadline) {
-    std::optional<v1::RobotStatus> s = StatusOn(port, "r1");
-    if (s && want(*s)) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  return false;
 }
 
 // Two replicas on one Redis (server/README.md, "Several replicas"). What is there: presence. Each replica
@@ -302,7 +288,7 @@ TEST(ServerKillTest, ReplicasSharingRedisShowEveryRobotAndSayWhereItIs) {
     TestRobot r1(port_a, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
     ASSERT_TRUE(r1.WaitFor(IsWelcome()));
     ASSERT_TRUE(r1.Write(Observation(1, 2.5)));
-    EXPECT_TRUE(WaitForStatus(port_b, [](const v1::RobotStatus& s) {
+    EXPECT_TRUE(WaitForRobot(port_b, "r1", [](const v1::RobotStatus& s) {
       return s.connected() && s.replica() == "A";
     })) << "replica B never showed r1 connected to A";
     std::optional<v1::RobotStatus> on_a = StatusOn(port_a, "r1");
@@ -337,13 +323,13 @@ TEST(ServerKillTest, ReplicasSharingRedisShowEveryRobotAndSayWhereItIs) {
 
     a.Kill();
     // A's entry expires within its 5 s (no one clears it).
-    EXPECT_TRUE(WaitForStatus(port_b, [](const v1::RobotStatus& s) { return !s.connected(); }))
+    EXPECT_TRUE(WaitForRobot(port_b, "r1", [](const v1::RobotStatus& s) { return !s.connected(); }))
         << "r1 still shows connected to a dead replica";
   }
   TestRobot back(port_b, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
   ASSERT_TRUE(back.WaitFor(IsWelcome()));
-  EXPECT_TRUE(
-      WaitForStatus(port_b, [](const v1::RobotStatus& s) { return s.connected() && s.replica().empty(); }));
+  EXPECT_TRUE(WaitForRobot(port_b, "r1",
+                           [](const v1::RobotStatus& s) { return s.connected() && s.replica().empty(); }));
   std::string why;
   EXPECT_EQ(SendNote(port_b, "after-failover", &why), v1::DELIVERY_STATE_ACCEPTED) << why;
 }
