@@ -289,11 +289,14 @@ TEST(ServerTest, OverloadGivesResourceExhaustedWithoutWaitingForTheQueue) {
 }
 
 TEST(ServerTest, ShutdownDrainsInFlightCalls) {
-  // The calls sit in a batch that waits 1 s to fill, longer than the 0.5 s grace: only the batcher's drain
-  // (fire at once on shutdown) answers them in time; without it they would be cancelled at the grace.
+  // The calls sit in a batch that waits 1 s to fill when the server is told to shut down. Every call it had
+  // accepted must end with its forecast, not with a cancellation or a connection reset. The grace is long
+  // (30 s) so that a slow, loaded machine computing the batch cannot fail this; that the drain fires the
+  // batch without waiting out the fill delay is pinned, without a model, by
+  // BatcherTest.DrainRunsWhatIsQueuedWithoutWaitingForTheBatchToFill.
   ServerConfig c = TestConfig();
   c.max_queue_delay_ms = 1000;
-  c.shutdown_grace_s = 0.5;
+  c.shutdown_grace_s = 30;
   auto server = StartReady(c);
   ASSERT_NE(server, nullptr);
   const int port = server->port();
