@@ -4,6 +4,7 @@
 #include <cmath>
 #include <optional>
 #include <sstream>
+#include <utility>
 
 #include "lexicon.h"
 #include "pace/core/config.h"
@@ -133,6 +134,24 @@ struct Token {
   Direction direction = Direction::kUnspecified;
   size_t first = 0, last = 0;  // raw token range [first, last]
 };
+
+// What a word means on its own, for the kinds that take no words after them (prepositions, "tightens" and
+// "opens" read on). Kinds not listed (units, "degrees", lone number words, unknown words) mean kUnknown.
+constexpr std::pair<WordKind, Sem> kPlainSem[] = {
+    {WordKind::kDirection, Sem::kDirection}, {WordKind::kSeverity, Sem::kSeverity},
+    {WordKind::kCaution, Sem::kCaution},     {WordKind::kLong, Sem::kLong},
+    {WordKind::kShort, Sem::kShort},         {WordKind::kInto, Sem::kInto},
+    {WordKind::kThen, Sem::kThen},           {WordKind::kOrdinal, Sem::kOrdinal},
+    {WordKind::kApprox, Sem::kFiller},       {WordKind::kFiller, Sem::kFiller},
+    {WordKind::kIgnored, Sem::kIgnored},
+};
+
+Sem PlainSem(WordKind kind) {
+  for (const auto& [k, sem] : kPlainSem) {
+    if (k == kind) return sem;
+  }
+  return Sem::kUnknown;
+}
 
 bool IsWord(const std::vector<RawToken>& raw, size_t i, std::string_view w) {
   return i < raw.size() && raw[i].kind == RawKind::kWord && raw[i].lower == w;
@@ -394,50 +413,14 @@ Phrased Phrase(const std::vector<RawToken>& raw, SeverityScale scale) {
         }
         break;
       }
-      case WordKind::kDirection:
-        t.sem = Sem::kDirection;
-        t.direction = info.direction;
-        break;
-      case WordKind::kSeverity:
-        t.sem = Sem::kSeverity;
-        t.value = info.value;
-        break;
-      case WordKind::kCaution:
-        t.sem = Sem::kCaution;
-        break;
-      case WordKind::kLong:
-        t.sem = Sem::kLong;
-        break;
-      case WordKind::kShort:
-        t.sem = Sem::kShort;
-        break;
-      case WordKind::kInto:
-        t.sem = Sem::kInto;
-        t.value = (w == "now" || w == "immediately") ? 1.0 : 0.0;  // may also close a note: "hard right now"
-        break;
-      case WordKind::kThen:
-        t.sem = Sem::kThen;
-        break;
-      case WordKind::kOrdinal:
-        t.sem = Sem::kOrdinal;
-        t.value = info.value;
-        break;
-      case WordKind::kApprox:
-        t.sem = Sem::kFiller;
-        break;
-      case WordKind::kFiller:
-        t.sem = Sem::kFiller;
-        break;
-      case WordKind::kIgnored:
-        t.sem = Sem::kIgnored;
-        break;
-      // A unit or "degrees" without a number, a number word that did not form a number ("hundred" alone):
-      // nothing to attach them to.
-      case WordKind::kUnit:
-      case WordKind::kDegrees:
-      case WordKind::kNumberWord:
-      case WordKind::kUnknown:
-        t.sem = Sem::kUnknown;
+      default:
+        // A word that means something on its own (kPlainSem). A unit or "degrees" without a number, or a
+        // number word that did not form a number ("hundred" alone), has nothing to attach to: kUnknown.
+        t.sem = PlainSem(info.kind);
+        if (info.kind == WordKind::kDirection) t.direction = info.direction;
+        if (info.kind == WordKind::kSeverity || info.kind == WordKind::kOrdinal) t.value = info.value;
+        // "now" may also close a note: "hard right now".
+        if (info.kind == WordKind::kInto) t.value = (w == "now" || w == "immediately") ? 1.0 : 0.0;
         break;
     }
     if (w == "a") t.sem = Sem::kFiller;  // the article (numbers starting with "a" were taken above)
