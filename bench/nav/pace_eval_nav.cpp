@@ -76,6 +76,11 @@ int main(int argc, char** argv) {
          "--collision-horizon", config.episode.collision_horizon_steps,
          "planner steps within which a collision pays the full collision cost (0: all; planner/README.md)")
       ->capture_default_str();
+  app.add_option("--avoidable-after", config.episode.avoidable_after_steps,
+                 "planner steps after which a collision the rollout can still brake out of along its path "
+                 "ends the rollout instead of paying the collision cost (0: off; < 0: the planner's default; "
+                 "planner/README.md)")
+      ->capture_default_str();
   app.add_option("--stall-free-horizon", config.episode.stall_free_horizon_steps,
                  "planner steps within which a rollout must stay collision-free to count towards stall "
                  "recovery's free-rollout rule (0: whole horizon; < 0: the planner's default)")

@@ -13,6 +13,8 @@ Status ObstacleSettings::Validate(const std::string& prefix) const {
   PACE_RETURN_IF_ERROR(CheckNonNegative(prefix + ".obstacle_weight", obstacle_weight));
   PACE_RETURN_IF_ERROR(CheckInRange(prefix + ".collision_cost", collision_cost, 0.0, 1e12));
   PACE_RETURN_IF_ERROR(CheckCount(prefix + ".collision_horizon_steps", collision_horizon_steps, 0, 100000));
+  PACE_RETURN_IF_ERROR(CheckCount(prefix + ".avoidable_after_steps", avoidable_after_steps, 0, 100000));
+  PACE_RETURN_IF_ERROR(CheckInRange(prefix + ".stop_margin_m", stop_margin_m, 0.0, 10.0));
   return Status::Ok();
 }
 
@@ -200,6 +202,32 @@ void FindArrival(const GoalSettings& s, const CostContext& ctx, Rollouts& b, int
   }
 }
 
+namespace {
+
+// The latest step s in [first, tc) from which braking along rollout k's own path stops short of its lethal
+// step tc (ObstacleSettings::avoidable_after_steps), or -1. The path from p_s to p_tc is the sum of the
+// segments between consecutive states; the stop needs StoppingDistance(|v_s|) + margin of it.
+int BrakeOutStep(const Rollouts& b, int k, int tc, int first, double margin) {
+  const MotionModel& m = b.model;
+  const float slowest2 = static_cast<float>(std::max(m.v_min_mps, 0.0) * std::max(m.v_min_mps, 0.0));
+  const float inv_2b = m.decel_max_mps2 > 0.0 ? static_cast<float>(0.5 / m.decel_max_mps2) : 0.0f;
+  const float stop_margin = static_cast<float>(margin);
+  const bool has_avg = b.v_avg.size() != 0;
+  // Backwards from the collision; the scan ends once the path is longer than any stop needs, a few steps.
+  float path = 0.0f;  // from p_s to p_tc
+  for (int s = tc - 1; s >= first; --s) {
+    const float dx = b.x(k, s + 1) - b.x(k, s), dy = b.y(k, s + 1) - b.y(k, s);
+    path += std::sqrt(dx * dx + dy * dy);
+    float speed = std::abs(b.v(k, s));
+    if (has_avg) speed = std::max(speed, std::abs(b.v_avg(k, s)));
+    const float stop = std::max(speed * speed - slowest2, 0.0f) * inv_2b + stop_margin;
+    if (stop <= path) return s;
+  }
+  return -1;
+}
+
+}  // namespace
+
 void ObstacleTerm::Score(const CostContext& ctx, Rollouts& b, int k0, int k1) const {
   const Costmap& map = *ctx.map;
   const LethalStart* start = ctx.lethal_start;
@@ -214,16 +242,15 @@ void ObstacleTerm::Score(const CostContext& ctx, Rollouts& b, int k0, int k1) co
   int* first_collision = b.first_collision.data();
   float* cost = b.cost.data();
   for (int k = k0; k < k1; ++k) first_collision[k] = steps;
-  // Time outer, rollouts inner: every access is contiguous in the column-major arrays.
+  // Time outer, rollouts inner: every access is contiguous in the column-major arrays. Steps before the
+  // collision are charged here; the collision's own charge (from tc on) is added per row below, in the
+  // same order of additions as if it were charged step by step here.
   for (int t = 0; t < steps; ++t) {
     const float* xc = b.x.data() + t * rows;
     const float* yc = b.y.data() + t * rows;
     for (int k = k0; k < k1; ++k) {
       if (arrival != nullptr && t > arrival[k]) continue;  // parked at the goal
-      if (first_collision[k] < t) {
-        cost[k] += t < horizon ? per_step_collision : per_step_late;
-        continue;
-      }
+      if (first_collision[k] < t) continue;
       const float c = map.CostAt(xc[k], yc[k]);
       bool hit = IsCollision(c, xc[k], yc[k], start);
       // At 3 m/s a step is 0.3 m, less than the lethal disc round a wall's tip is wide but enough to cut
@@ -234,10 +261,26 @@ void ObstacleTerm::Score(const CostContext& ctx, Rollouts& b, int k0, int k1) co
       }
       if (hit) {
         first_collision[k] = t;
-        cost[k] += t < horizon ? per_step_collision : per_step_late;
       } else {
         cost[k] += scale * c;
       }
+    }
+  }
+  for (int k = k0; k < k1; ++k) {
+    int tc = first_collision[k];
+    if (tc == steps) continue;
+    const int last = arrival != nullptr ? std::min(arrival[k], steps - 1) : steps - 1;
+    bool avoidable = false;
+    if (w.avoidable_after_steps > 0 && tc > w.avoidable_after_steps) {
+      const int s = BrakeOutStep(b, k, tc, w.avoidable_after_steps, w.stop_margin_m);
+      if (s >= 0) {
+        avoidable = true;
+        tc = s;
+        first_collision[k] = s;
+      }
+    }
+    for (int t = tc + (avoidable ? 1 : 0); t <= last; ++t) {
+      cost[k] += !avoidable && t < horizon ? per_step_collision : per_step_late;
     }
   }
 }

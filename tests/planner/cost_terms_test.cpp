@@ -104,6 +104,48 @@ TEST(CostTermsTest, CollisionHorizonChargesLateCollisionsAsLostSteps) {
   EXPECT_NEAR(b.cost[1], 1e7 / 4, 1.0);
 }
 
+// avoidable_after_steps, by hand. Every row drives along y = 0.05 towards TestMap's occupied cell, from
+// x = 1.9 in steps of 0.5 m to -1.0 (steps 0-6) and onto the cell (-1.95) at step 7 (tc = 7). The path back
+// from p_7 is L(6) = 0.95, L(5) = 1.35, L(4) = 1.85, L(3) = 2.35, L(2) = 2.85 m. Deceleration 2 m/s^2 and
+// stop margin 0.3 m, so braking from speed v needs v^2 / 4 + 0.3 m of it:
+//   row 0, v = 2: 1.3 m, latest s with L(s) >= 1.3 is 5;
+//   row 1, v = 3: 2.55 m, latest s is 2;
+//   row 2, v = 2 with v_min 1.5 (it cannot slow below): (4 - 2.25) / 4 + 0.3 = 0.7375 m, s = 6.
+// With A = 3, rows 0 and 2 can brake out at or after step 3: they end at s and pay obstacle_weight * dt = 5
+// for each step after s instead of the collision's 1e7 (8 - 7) / 8; row 1 is committed by step 2 and pays
+// the collision as without the option.
+TEST(CostTermsTest, ACollisionTheRolloutCanStillBrakeOutOfEndsItWhereBrakingMustStart) {
+  const Costmap map = TestMap();
+  Eigen::ArrayXXf x(3, 8), y = Eigen::ArrayXXf::Constant(3, 8, 0.05f);
+  for (int r = 0; r < 3; ++r) x.row(r) << 1.9f, 1.4f, 0.9f, 0.4f, -0.1f, -0.6f, -1.0f, -1.95f;
+  auto score = [&](int avoidable_after, double v_min, const Eigen::Vector3f& speeds) {
+    Rollouts b = FromStates(x, y);
+    b.model.decel_max_mps2 = 2.0;
+    b.model.v_min_mps = v_min;
+    for (int r = 0; r < 3; ++r) b.v.row(r).setConstant(speeds[r]);
+    ObstacleSettings w;
+    w.avoidable_after_steps = avoidable_after;
+    w.stop_margin_m = 0.3;
+    ObstacleTerm{w}.Score(Context(map), b, 0, 3);
+    return b;
+  };
+  const Rollouts off = score(0, 0.0, {2.0f, 3.0f, 2.0f});
+  for (int r = 0; r < 3; ++r) EXPECT_EQ(off.first_collision[r], 7);
+  const Rollouts on = score(3, 0.0, {2.0f, 3.0f, 2.0f});
+  EXPECT_EQ(on.first_collision[0], 5);
+  EXPECT_EQ(on.first_collision[1], 7);
+  EXPECT_NEAR(off.cost[0] - on.cost[0], 1e7 / 8 - 2 * 5.0, 0.5);  // steps 6 and 7 pay 5 each
+  EXPECT_FLOAT_EQ(on.cost[1], off.cost[1]);
+  const Rollouts slow_floor = score(3, 1.5, {2.0f, 3.0f, 2.0f});
+  EXPECT_EQ(slow_floor.first_collision[0], 6);
+  EXPECT_NEAR(off.cost[0] - slow_floor.cost[0], 1e7 / 8 - 5.0, 0.5);
+  // From step 2 on, row 1 (3 m/s) can brake out too; with A = 6 only the v_min row's s = 6 qualifies.
+  EXPECT_EQ(score(2, 0.0, {2.0f, 3.0f, 2.0f}).first_collision[1], 2);
+  const Rollouts late = score(6, 1.5, {3.0f, 3.0f, 2.0f});
+  EXPECT_EQ(late.first_collision[0], 7);  // 3 m/s from 1.5: (9 - 2.25) / 4 + 0.3 = 1.99 m, s = 3 < 6
+  EXPECT_EQ(late.first_collision[2], 6);
+}
+
 TEST(CostTermsTest, OnALethalCellOnlyTurningInPlaceOrBackingAwayIsNoCollision) {
   // Graded lethal cells (costmap.h): cost 1 + (0.35 - d) / 0.35 within 0.35 m of the occupied centre
   // (-1.95, 0.05). Cell (20, 3), centre (-1.65, 0.05): d = 0.3, cost 1.142857; (20, 2): d = 0.2, 1.428571;
@@ -525,6 +567,9 @@ TEST(CostTermsTest, ValidateNamesTheField) {
   ObstacleSettings obstacle;
   obstacle.collision_horizon_steps = -2;
   EXPECT_EQ(obstacle.Validate().message(), "cost.collision_horizon_steps = -2 must be in 0..100000");
+  obstacle.collision_horizon_steps = 0;
+  obstacle.avoidable_after_steps = -1;
+  EXPECT_EQ(obstacle.Validate().message(), "cost.avoidable_after_steps = -1 must be in 0..100000");
   TerminalSettings terminal;
   terminal.terminal_weight = -3.0;
   EXPECT_EQ(terminal.Validate().message(), "cost.terminal_weight = -3 must be >= 0");

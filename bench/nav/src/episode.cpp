@@ -41,6 +41,7 @@ Status EpisodeConfig::Validate() const {
   PACE_RETURN_IF_ERROR(CheckCount("episode.level2_period_steps", level2_period_steps, 1, 1000));
   PACE_RETURN_IF_ERROR(CheckCount("episode.num_rollouts", num_rollouts, 2, 1 << 16));
   PACE_RETURN_IF_ERROR(CheckCount("episode.collision_horizon_steps", collision_horizon_steps, 0, 100000));
+  PACE_RETURN_IF_ERROR(CheckCount("episode.avoidable_after_steps", avoidable_after_steps, -1, 100000));
   PACE_RETURN_IF_ERROR(lidar.Validate().WithPrefix("episode.lidar"));
   PACE_RETURN_IF_ERROR(level2.Validate().WithPrefix("episode.level2"));
   PACE_RETURN_IF_ERROR(oracle.Validate().WithPrefix("episode.oracle"));
@@ -88,6 +89,7 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
   config.robot.ApplyTo(pc, config.max_speed_mps);
   if (config.horizon_steps > 0) pc.horizon_steps = config.horizon_steps;
   pc.cost.collision_horizon_steps = config.collision_horizon_steps;
+  if (config.avoidable_after_steps >= 0) pc.cost.avoidable_after_steps = config.avoidable_after_steps;
   if (config.stall_free_horizon_steps >= 0) pc.stall_free_horizon_steps = config.stall_free_horizon_steps;
   if (config.stall_free_rollouts >= 0) pc.stall_free_rollouts = config.stall_free_rollouts;
   if (config.reverse_max_mps >= 0.0)

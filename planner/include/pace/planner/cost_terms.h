@@ -112,6 +112,17 @@ struct ObstacleSettings {
   // collision_cost (H - t)/H, and every step after a collision at or beyond H pays obstacle_weight * dt
   // (a lethal cell's cost of 1), so a wall met late in the horizon costs what lost progress costs.
   int collision_horizon_steps = 0;
+  // 0: off. A > 0: a collision the rollout could still brake out of is not charged as one. Braking along
+  // the rollout's own path (a car keeps its curvature at any speed, so the path stays feasible) from the
+  // state of step s stops within StoppingDistance(|v_s|) + stop_margin_m; the latest such s that stops
+  // short of the lethal step is where the rollout must start braking. When it is at or after step A, the
+  // rollout ends there: first_collision = s, its goal distance freezes at p_s (the progress it would lose)
+  // and each later step pays obstacle_weight * dt. Collisions the robot is committed to within A steps pay
+  // collision_cost as above. Why: over a 10 s horizon a fast rollout meets a wall of a Level-2 map far
+  // ahead much more often than a slow one, and charging that wall as a crash makes the update keep the slow
+  // rollouts, though the robot will replan long before it gets there.
+  int avoidable_after_steps = 0;
+  double stop_margin_m = 0.3;  // clearance kept between the braked stop and the collision point
   Status Validate(const std::string& prefix = "cost") const;
 };
 
@@ -213,7 +224,9 @@ struct Rollouts {
   Control previous;             // the command before column 0 (the robot's current command)
   // Per rollout:
   Eigen::ArrayXi arrival;  // first step within the tolerance of a final goal; N when none (FindArrival)
-  Eigen::ArrayXi first_collision;  // tc: first lethal step, N when none (ObstacleTerm)
+  // tc: first lethal step, N when none (ObstacleTerm); with avoidable_after_steps, the step where a rollout
+  // that can still brake out of its collision must start braking.
+  Eigen::ArrayXi first_collision;
   Eigen::ArrayXi reached;  // 1 when a step before tc was within the tolerance of the final goal (GoalTerm)
   Eigen::ArrayXf cost;     // S_k: the terms add into it
 
