@@ -57,6 +57,7 @@ std::vector<RobotPreset> MakePresets() {
     RobotPreset p;
     p.name = "ideal-unicycle";
     p.model = MotionModel::DiffDrive(2.0, 2.0);
+    p.avoidable_after_steps = 0;
     p.source = "unlimited unicycle (v 0..max, |omega| <= 2 rad/s, instant changes), for comparison";
     out.push_back(p);
   }
@@ -95,6 +96,7 @@ void RobotPreset::ApplyTo(PlannerConfig& config, double v_max_mps) const {
   config.model = ModelAt(v_max_mps);
   if (horizon_steps > 0) config.horizon_steps = horizon_steps;
   config.stall_free_horizon_steps = std::min(stall_free_horizon_steps, config.horizon_steps);
+  config.cost.avoidable_after_steps = avoidable_after_steps;
   config.noise.std_v = noise.std_v;
   config.noise.std_omega = noise.std_omega;
   config.noise.lognormal_sigma = noise.lognormal_sigma;

@@ -47,6 +47,10 @@ struct RobotPreset {
   // only way out of a spot where every 10 s rollout meets a wall is stall recovery's short collision
   // horizon (planner/README.md, "Stall recovery").
   int stall_free_horizon_steps = 10;
+  // PlannerConfig::cost.avoidable_after_steps: a collision the robot can still brake out of after 2 s ends
+  // the rollout instead of paying the collision cost, for every robot with limits; 0 (off) for the ideal
+  // unicycle, which stops at once (planner/README.md, "Collisions the robot can still avoid").
+  int avoidable_after_steps = 20;
   std::string source;  // where the limits come from
 
   // The preset's model, noise and horizon into `config`, with top speed v_max_mps (> 0; keeps the
