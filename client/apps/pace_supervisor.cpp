@@ -123,9 +123,11 @@ int Estop(const FleetChannel& fleet, const std::vector<std::string>& robots, boo
   // Robots another replica holds did not get the stop from this one.
   int rc = 0;
   for (const auto& [robot, replica] : resp.held_elsewhere()) {
-    std::cerr
-        << "pace-supervisor: warning: " << robot << " is connected to replica " << replica
-        << ": the stop is recorded but did not reach it from this server; send it through that replica\n";
+    std::cout << robot << ": relayed through replica " << replica << "\n";
+  }
+  if (!resp.relay_error().empty()) {
+    std::cerr << "pace-supervisor: warning: the stop may not have reached the robots of other replicas: "
+              << resp.relay_error() << "\n";
     rc = 3;
   }
   // The robots have the stop; the server could not store it, so a restart would forget it.

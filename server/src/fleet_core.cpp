@@ -415,7 +415,8 @@ FleetEffects FleetCore::EmergencyStop(bool engage, const std::string& reason,
   for (const std::string& robot_id : targets) {
     Robot* r = FindLocked(robot_id);
     if (r == nullptr) continue;
-    r->estop = EstopRecord{engage, reason, r->estop.revision + 1};
+    const uint64_t now_us = now > 0 ? static_cast<uint64_t>(now / 1000) : 0;
+    r->estop = EstopRecord{engage, reason, std::max(r->estop.revision + 1, now_us)};
     if (r->link) {
       LinkCall c;
       c.kind = LinkCall::Kind::kEmergencyStop;
@@ -430,6 +431,60 @@ FleetEffects FleetCore::EmergencyStop(bool engage, const std::string& reason,
     stopped->push_back(robot_id);
   }
   return fx;
+}
+
+FleetEffects FleetCore::Adopt(const std::string& robot_id, std::vector<TrackedNote> notes,
+                              const std::optional<EstopRecord>& estop, int64_t now) {
+  FleetEffects fx;
+  std::lock_guard<std::mutex> lock(mu_);
+  Robot* r = FindLocked(robot_id);
+  if (r == nullptr) return fx;
+  if (estop && estop->revision > r->estop.revision) {
+    r->estop = *estop;
+    if (r->link) {
+      LinkCall c;
+      c.kind = LinkCall::Kind::kEmergencyStop;
+      c.link = r->link;
+      c.estop = r->estop;
+      fx.calls.push_back(std::move(c));
+    }
+    fx.events.push_back(Event(FleetEventType::kEmergencyStop, robot_id, "", now,
+                              r->estop.engaged ? "engaged: " + r->estop.reason : "cleared"));
+  }
+  bool changed = false;
+  for (TrackedNote& n : notes) {
+    if (n.robot_id != robot_id || !IsActive(n.state)) continue;
+    auto same = std::find_if(r->notes.begin(), r->notes.end(),
+                             [&](const Note& o) { return o.note.instruction_id == n.instruction_id; });
+    if (same == r->notes.end()) {
+      r->notes.push_back(Note{std::move(n), /*committed=*/true});
+      changed = true;
+    } else if (same->committed && n.revision > same->note.revision) {
+      same->note = std::move(n);
+      changed = true;
+    }
+  }
+  if (changed) {
+    std::stable_sort(r->notes.begin(), r->notes.end(), [](const Note& a, const Note& b) {
+      return a.note.issued_unix_ns < b.note.issued_unix_ns;
+    });
+    PushLocked(*r, &fx);
+  }
+  return fx;
+}
+
+void FleetCore::Learn(const std::string& robot_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (FindLocked(robot_id) == nullptr && !options_.closed_membership) robots_[robot_id];
+}
+
+bool FleetCore::ReleaseIfDetached(const std::string& robot_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Robot* r = FindLocked(robot_id);
+  if (r == nullptr || r->link != nullptr) return false;
+  r->notes.erase(std::remove_if(r->notes.begin(), r->notes.end(), [](const Note& n) { return n.committed; }),
+                 r->notes.end());
+  return true;
 }
 
 RobotSnapshot FleetCore::SnapshotLocked(const std::string& id, const Robot& r) const {

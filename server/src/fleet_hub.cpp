@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <set>
 
@@ -40,7 +41,11 @@ StatusOr<std::unique_ptr<FleetHub>> FleetHub::Create(const FleetHubOptions& opti
                                                      std::unique_ptr<FleetStore> store,
                                                      FleetEventSink* events) {
   if (store == nullptr) return InvalidArgumentError("fleet hub: no store");
-  PACE_ASSIGN_OR_RETURN(std::vector<TrackedNote> notes, store->LoadActiveNotes());
+  // Replicas sharing a store keep only the notes of the robots they hold (adopted when a robot attaches).
+  std::vector<TrackedNote> notes;
+  if (options.replica_id.empty() || !store->shared()) {
+    PACE_ASSIGN_OR_RETURN(notes, store->LoadActiveNotes());
+  }
   PACE_ASSIGN_OR_RETURN(auto stops, store->LoadEstops());
   std::unique_ptr<FleetHub> hub(new FleetHub(options, configured, std::move(store), events));
   const size_t resumed = hub->core_.Restore(std::move(notes), stops);
@@ -168,8 +173,9 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
   const std::vector<std::string> targets = core_.Targets(req.all_robots, req.robot_ids);
   if (targets.empty()) return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
   const int64_t now = UnixNowNs();
-  // A robot another replica holds would never hear of a note accepted here: refused, saying where it is.
+  // A robot another replica holds gets the note through that replica: it is stored here, then announced.
   const std::map<std::string, RobotPresence> elsewhere = HeldElsewhere(targets);
+  for (const auto& [robot, p] : elsewhere) core_.Learn(robot);
   NoteOutcome out;
   out.instruction_id = req.instruction_id.empty()
                            ? "i-" + std::to_string(now) + "-" + std::to_string(next_id_.fetch_add(1))
@@ -180,12 +186,6 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
   std::map<std::string, Status> unreadable;
   std::vector<std::string> reservable;
   for (const std::string& robot : targets) {
-    if (auto e = elsewhere.find(robot); e != elsewhere.end()) {
-      unreadable[robot] = FailedPreconditionError(
-          "robot \"" + robot + "\" is connected to replica \"" + e->second.replica +
-          "\"; send its notes through that replica (replicas do not deliver each other's notes yet)");
-      continue;
-    }
     if (!req.instruction_id.empty()) {
       StatusOr<std::optional<TrackedNote>> old = store_->LoadNote(out.instruction_id, robot);
       if (!old.ok()) {
@@ -207,10 +207,8 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
       reserved.erase(reserved.begin());
       continue;
     }
-    if (!elsewhere.count(robot)) {
-      spdlog::error("fleet: note {} for {} not accepted: {}", out.instruction_id, robot,
-                    bad->second.ToString());
-    }
+    spdlog::error("fleet: note {} for {} not accepted: {}", out.instruction_id, robot,
+                  bad->second.ToString());
     NoteResult r;
     r.robot_id = robot;
     r.state = NoteState::kRejected;
@@ -231,33 +229,201 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
     fx.Append(core_.Commit(out.instruction_id, res.robot_id, saved, req.what, now));
   }
   Run(std::move(fx));
+  if (shared()) {
+    // A robot held here keeps its note here. Any other is left to the ledger: the replica holding it
+    // (told now) or the next one it connects to adopts it.
+    std::vector<std::string> resync;
+    for (NoteResult& res : out.results) {
+      if (res.state != NoteState::kAccepted) continue;
+      if (!core_.ReleaseIfDetached(res.robot_id)) continue;
+      auto e = elsewhere.find(res.robot_id);
+      if (e == elsewhere.end()) continue;
+      const Status told = store_->Publish("replica:" + e->second.replica, "sync\t" + res.robot_id);
+      if (told.ok()) {
+        res.message = "delivered through replica \"" + e->second.replica + "\"";
+      } else {
+        // Stored, so not lost: the robot gets it when it next connects to any replica.
+        spdlog::error("fleet: replica {} not told of note {} for {}: {}", e->second.replica,
+                      out.instruction_id, res.robot_id, told.ToString());
+        res.message = "stored; replica \"" + e->second.replica + "\" could not be told (" + told.message() +
+                      "): the robot gets it when it reconnects";
+      }
+    }
+  }
   return out;
+}
+
+StatusOr<FleetEffects> FleetHub::Attach(const std::string& robot_id, std::shared_ptr<RobotLink> link,
+                                        int64_t now) {
+  StatusOr<FleetEffects> fx = core_.Attach(robot_id, std::move(link), now);
+  if (fx.ok() && shared()) MarkForSync({robot_id});
+  return fx;
+}
+
+FleetEffects FleetHub::Detach(const std::string& robot_id, const RobotLink* link, const std::string& why) {
+  FleetEffects fx = core_.Detach(robot_id, link, why);
+  if (shared() && !fx.events.empty()) core_.ReleaseIfDetached(robot_id);
+  return fx;
+}
+
+void FleetHub::OnReplicaMessage(const std::string& channel, const std::string& message) {
+  // Tab-separated. "sync", robot ids: read these robots from the store again (notes, on this replica's
+  // channel; stops, on "fleet"). "all", sender, 1 or 0, reason: an emergency stop of every robot, set here
+  // on every robot this replica knows, unless it sent it.
+  std::vector<std::string> parts;
+  for (size_t start = 0;;) {
+    const size_t tab = message.find('\t', start);
+    parts.push_back(message.substr(start, tab == std::string::npos ? std::string::npos : tab - start));
+    if (tab == std::string::npos) break;
+    start = tab + 1;
+  }
+  if (parts[0] == "sync") {
+    MarkForSync(std::vector<std::string>(parts.begin() + 1, parts.end()));
+  } else if (parts[0] == "all" && parts.size() >= 4) {
+    if (parts[1] == options_.replica_id) return;
+    const size_t reason_at = parts[0].size() + parts[1].size() + parts[2].size() + 3;  // may hold tabs
+    StatusOr<EstopOutcome> done =
+        EmergencyStopHere(parts[2] == "1", message.substr(reason_at), core_.Targets(true, {}));
+    if (done.ok() && !done->stored.ok()) spdlog::error("fleet: {}", done->stored.ToString());
+  } else {
+    spdlog::warn("fleet: unknown replica message on {}: {}", channel, message.substr(0, 80));
+  }
+}
+
+void FleetHub::MarkForSync(const std::vector<std::string>& robots) {
+  {
+    std::lock_guard<std::mutex> lock(sync_mu_);
+    to_sync_.insert(robots.begin(), robots.end());
+  }
+  sync_cv_.notify_one();
+}
+
+// Reads each marked robot that is attached here from the store (its active notes, and the stops of them
+// all in one read) and adopts what is newer. A read that fails is logged and tried again 1 s later.
+void FleetHub::SyncLoop() {
+  std::unique_lock<std::mutex> lock(sync_mu_);
+  for (;;) {
+    sync_cv_.wait(lock, [&] { return stop_sync_ || !to_sync_.empty(); });
+    if (stop_sync_) return;
+    std::set<std::string> robots = std::move(to_sync_);
+    to_sync_.clear();
+    lock.unlock();
+    std::vector<std::string> here;
+    for (const std::string& id : robots) {
+      const std::optional<RobotSnapshot> r = core_.Find(id);
+      if (r && r->connected) here.push_back(id);
+    }
+    bool failed = false;
+    if (!here.empty()) {
+      StatusOr<std::map<std::string, EstopRecord>> stops = store_->LoadEstops();
+      if (!stops.ok()) {
+        spdlog::error("fleet: cannot read the emergency stops: {}", stops.status().ToString());
+        failed = true;
+      }
+      for (const std::string& id : here) {
+        StatusOr<std::vector<TrackedNote>> notes = store_->LoadActiveNotesOf(id);
+        if (!notes.ok()) {
+          spdlog::error("fleet: cannot read the notes of {}: {}", id, notes.status().ToString());
+          failed = true;
+          continue;
+        }
+        std::optional<EstopRecord> stop;
+        if (stops.ok()) {
+          if (auto s = stops->find(id); s != stops->end()) stop = s->second;
+        }
+        Run(core_.Adopt(id, *std::move(notes), stop, UnixNowNs()));
+      }
+    }
+    lock.lock();
+    if (failed) {
+      to_sync_.insert(here.begin(), here.end());
+      sync_cv_.wait_for(lock, std::chrono::seconds(1), [&] { return stop_sync_; });
+    }
+  }
 }
 
 StatusOr<EstopOutcome> FleetHub::EmergencyStop(bool engage, const std::string& reason, bool all_robots,
                                                const std::vector<std::string>& robot_ids) {
   const std::vector<std::string> targets = core_.Targets(all_robots, robot_ids);
-  if (targets.empty()) return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
+  if (targets.empty() && !(all_robots && shared())) {
+    return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
+  }
+  StatusOr<EstopOutcome> out = EmergencyStopHere(engage, reason, targets);
+  if (out.ok() && all_robots && shared()) {
+    // Every replica stops every robot it knows, including those this one has never seen.
+    const Status told =
+        store_->Publish("fleet", "all\t" + options_.replica_id + "\t" + (engage ? "1" : "0") + "\t" + reason);
+    if (!told.ok()) {
+      spdlog::error("fleet: emergency stop of all robots not announced: {}", told.ToString());
+      if (out->announced.ok()) out->announced = told;
+    }
+  }
+  return out;
+}
+
+StatusOr<EstopOutcome> FleetHub::EmergencyStopHere(bool engage, const std::string& reason,
+                                                   const std::vector<std::string>& targets) {
   EstopOutcome out;
-  FleetEffects fx = core_.EmergencyStop(engage, reason, targets, UnixNowNs(), &out.robot_ids);
+  const int64_t now = UnixNowNs();
+  FleetEffects fx = core_.EmergencyStop(engage, reason, targets, now, &out.robot_ids);
   std::vector<std::pair<std::string, EstopRecord>> stops = std::move(fx.estops);
   fx.estops.clear();
   // The stops reach the robots (Run makes link stops first) before anything asks the store: which robots
   // another replica holds, then the records.
   Run(std::move(fx));
   for (auto& [robot, p] : HeldElsewhere(targets)) out.elsewhere[robot] = p.replica;
+  // A robot only another replica has seen is made known here, so that its stop is recorded too.
+  std::vector<std::string> unknown;
+  for (const auto& [robot, replica] : out.elsewhere) {
+    if (std::find(out.robot_ids.begin(), out.robot_ids.end(), robot) == out.robot_ids.end()) {
+      core_.Learn(robot);
+      unknown.push_back(robot);
+    }
+  }
+  if (!unknown.empty()) {
+    FleetEffects more = core_.EmergencyStop(engage, reason, unknown, now, &out.robot_ids);
+    for (auto& s : more.estops) stops.push_back(std::move(s));
+    more.estops.clear();
+    Run(std::move(more));
+  }
+  std::string announcement = "sync";
   for (const auto& [robot, stop] : stops) {
     Status s = store_->SaveEstop(robot, stop);
     if (!s.ok()) {
       spdlog::error("fleet: emergency stop for {} not recorded: {}", robot, s.ToString());
       if (out.stored.ok()) out.stored = s.WithPrefix("emergency stop for \"" + robot + "\" not recorded");
     }
+    if (out.elsewhere.count(robot)) announcement += "\t" + robot;
+  }
+  // The replicas holding the others read the recorded stops and push them. Told even when a record
+  // failed: a replica then pushes what the store has, and the failure is reported here.
+  if (shared() && !out.elsewhere.empty()) {
+    out.announced = store_->Publish("fleet", announcement);
+    if (!out.announced.ok())
+      spdlog::error("fleet: emergency stop not announced: {}", out.announced.ToString());
   }
   return out;
 }
 
 void FleetHub::StartExpiryClock() {
-  if (!options_.replica_id.empty() && store_->shared()) presence_ = std::thread([this] { PresenceLoop(); });
+  if (shared()) {
+    presence_ = std::thread([this] { PresenceLoop(); });
+    sync_ = std::thread([this] { SyncLoop(); });
+    const Status s = store_->Subscribe(
+        {"replica:" + options_.replica_id, "fleet"},
+        [this](const std::string& channel, const std::string& message) {
+          OnReplicaMessage(channel, message);
+        },
+        [this] {
+          // (Re)subscribed: what was announced while the subscription was down is read from the store.
+          std::vector<std::string> held;
+          for (const RobotSnapshot& r : core_.List()) {
+            if (r.connected) held.push_back(r.robot_id);
+          }
+          MarkForSync(held);
+        });
+    if (!s.ok()) spdlog::error("fleet: no subscription to the other replicas: {}", s.ToString());
+  }
   clock_ = std::thread([this] {
     std::unique_lock<std::mutex> lock(clock_mu_);
     const auto period = std::chrono::milliseconds(options_.expiry_period_ms);
@@ -335,6 +501,13 @@ void FleetHub::StopClock() {
   clock_cv_.notify_all();
   if (clock_.joinable()) clock_.join();
   if (presence_.joinable()) presence_.join();
+  store_->Unsubscribe();
+  {
+    std::lock_guard<std::mutex> lock(sync_mu_);
+    stop_sync_ = true;
+  }
+  sync_cv_.notify_all();
+  if (sync_.joinable()) sync_.join();
 }
 
 void FleetHub::Shutdown() {

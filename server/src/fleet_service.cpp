@@ -262,7 +262,7 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
         std::lock_guard<std::mutex> lock(mu_);
         why = drop_reason_;
       }
-      FleetEffects fx = fleet_->core().Detach(robot_id_, this, why);
+      FleetEffects fx = fleet_->hub->Detach(robot_id_, this, why);
       if (!fx.events.empty())
         spdlog::info("fleet: robot {} disconnected{}", robot_id_, why.empty() ? "" : ": " + why);
       fleet_->Run(std::move(fx));
@@ -360,7 +360,7 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
           return;
         }
         robot_id_ = id;
-        StatusOr<FleetEffects> fx = fleet_->core().Attach(robot_id_, SelfRef(), UnixNowNs());
+        StatusOr<FleetEffects> fx = fleet_->hub->Attach(robot_id_, SelfRef(), UnixNowNs());
         if (!fx.ok()) {
           RequestFinish(proto::ToGrpcStatus(fx.status()));
           return;
@@ -690,6 +690,7 @@ class FleetServiceImpl final : public v1::Fleet::CallbackService {
       for (const std::string& id : out.robot_ids) resp->add_robot_ids(id);
       // The stop reached the robots; the supervisor learns that it could not be recorded.
       for (const auto& [robot, replica] : out.elsewhere) (*resp->mutable_held_elsewhere())[robot] = replica;
+      if (!out.announced.ok()) resp->set_relay_error(out.announced.message());
       if (!out.stored.ok()) {
         resp->set_store_error(out.stored.message());
         ctx->AddTrailingMetadata("pace-store-error", out.stored.message());

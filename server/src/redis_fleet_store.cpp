@@ -1,7 +1,15 @@
 #include "pace/server/redis_fleet_store.h"
 
 #include <hiredis/hiredis.h>
+#include <spdlog/spdlog.h>
+#include <sys/socket.h>
 #include <sys/time.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <thread>
 
 #include <cstdio>
 #include <cstdlib>
@@ -93,6 +101,7 @@ class RedisFleetStore final : public FleetStore {
  public:
   RedisFleetStore(RedisStoreConfig config, HostPort hp) : config_(std::move(config)), hp_(std::move(hp)) {}
   ~RedisFleetStore() override {
+    Unsubscribe();
     if (ctx_ != nullptr) redisFree(ctx_);
   }
 
@@ -184,6 +193,47 @@ class RedisFleetStore final : public FleetStore {
       if (IsActive(n.state)) out.push_back(std::move(n));
     }
     return out;
+  }
+
+  StatusOr<std::vector<TrackedNote>> LoadActiveNotesOf(const std::string& robot) override {
+    PACE_ASSIGN_OR_RETURN(Reply keys, Command({"ZRANGE", config_.key_prefix + "active", "0", "-1"}));
+    const std::string mine = config_.key_prefix + "note:" + std::to_string(robot.size()) + ":" + robot + ":";
+    std::vector<TrackedNote> out;
+    for (size_t i = 0; i < keys->elements; ++i) {
+      const std::string key(keys->element[i]->str, keys->element[i]->len);
+      if (key.compare(0, mine.size(), mine) != 0) continue;
+      PACE_ASSIGN_OR_RETURN(Reply r, Command({"HGETALL", key}));
+      if (r->elements == 0) continue;
+      PACE_ASSIGN_OR_RETURN(TrackedNote n, ParseNote(Fields(r.get())));
+      if (IsActive(n.state)) out.push_back(std::move(n));
+    }
+    return out;
+  }
+
+  Status Publish(const std::string& channel, const std::string& message) override {
+    return Command({"PUBLISH", config_.key_prefix + channel, message}).status();
+  }
+
+  Status Subscribe(const std::vector<std::string>& channels, MessageHandler on_message,
+                   std::function<void()> on_subscribed) override {
+    if (subscriber_.joinable()) return FailedPreconditionError("the fleet store already has a subscription");
+    std::vector<std::string> args = {"SUBSCRIBE"};
+    for (const std::string& c : channels) args.push_back(config_.key_prefix + c);
+    stop_subscriber_.store(false);
+    subscriber_ = std::thread(
+        [this, args = std::move(args), on_message = std::move(on_message),
+         on_subscribed = std::move(on_subscribed)] { SubscriberLoop(args, on_message, on_subscribed); });
+    return Status::Ok();
+  }
+
+  void Unsubscribe() override {
+    stop_subscriber_.store(true);
+    {
+      std::lock_guard<std::mutex> lock(sub_mu_);
+      if (sub_fd_ >= 0) ::shutdown(sub_fd_, SHUT_RDWR);  // wakes the blocking read
+    }
+    sub_cv_.notify_all();
+    if (subscriber_.joinable()) subscriber_.join();
   }
 
   Status Audit(const AuditEntry& e) override {
@@ -283,6 +333,71 @@ class RedisFleetStore final : public FleetStore {
     return Unavailable(error);
   }
 
+  // The subscription's own connection (a subscribed Redis connection takes no other commands): subscribe,
+  // then read messages until stopped; on any error reconnect after a backoff that doubles from 100 ms to
+  // 2 s, and run on_subscribed again once subscribed.
+  void SubscriberLoop(const std::vector<std::string>& args, const MessageHandler& on_message,
+                      const std::function<void()>& on_subscribed) {
+    std::vector<const char*> argv;
+    std::vector<size_t> lens;
+    for (const std::string& a : args) {
+      argv.push_back(a.data());
+      lens.push_back(a.size());
+    }
+    int backoff_ms = 100;
+    while (!stop_subscriber_.load()) {
+      timeval tv{config_.timeout_ms / 1000, (config_.timeout_ms % 1000) * 1000};
+      redisContext* c = redisConnectWithTimeout(hp_.host.c_str(), hp_.port, tv);
+      bool subscribed = false;
+      if (c != nullptr && c->err == 0) {
+        redisEnableKeepAlive(c);
+        {
+          std::lock_guard<std::mutex> lock(sub_mu_);
+          sub_fd_ = c->fd;
+        }
+        // Confirmations first: one reply per channel.
+        if (!stop_subscriber_.load() &&
+            redisAppendCommandArgv(c, static_cast<int>(argv.size()), argv.data(), lens.data()) == REDIS_OK) {
+          size_t confirmed = 0;
+          void* raw = nullptr;
+          while (confirmed + 1 < args.size() && redisGetReply(c, &raw) == REDIS_OK) {
+            freeReplyObject(raw);
+            ++confirmed;
+          }
+          subscribed = confirmed + 1 == args.size();
+        }
+        if (subscribed) {
+          backoff_ms = 100;
+          on_subscribed();
+          void* raw = nullptr;
+          while (!stop_subscriber_.load() && redisGetReply(c, &raw) == REDIS_OK) {
+            Reply reply(static_cast<redisReply*>(raw), freeReplyObject);
+            // ["message", channel, payload]
+            if (reply->type != REDIS_REPLY_ARRAY || reply->elements != 3) continue;
+            const redisReply* kind = reply->element[0];
+            if (std::string(kind->str, kind->len) != "message") continue;
+            std::string channel(reply->element[1]->str, reply->element[1]->len);
+            if (channel.compare(0, config_.key_prefix.size(), config_.key_prefix) == 0)
+              channel.erase(0, config_.key_prefix.size());
+            on_message(channel, std::string(reply->element[2]->str, reply->element[2]->len));
+          }
+        }
+      }
+      {
+        std::lock_guard<std::mutex> lock(sub_mu_);
+        sub_fd_ = -1;
+      }
+      if (c != nullptr) redisFree(c);
+      if (stop_subscriber_.load()) break;
+      if (subscribed) {
+        spdlog::warn("fleet store redis {}: subscription lost; reconnecting", config_.address);
+      }
+      std::unique_lock<std::mutex> lock(sub_mu_);
+      sub_cv_.wait_for(lock, std::chrono::milliseconds(backoff_ms), [&] { return stop_subscriber_.load(); });
+      backoff_ms = std::min(backoff_ms * 2, 2000);
+    }
+  }
+
   Status ConnectLocked() {
     timeval tv{config_.timeout_ms / 1000, (config_.timeout_ms % 1000) * 1000};
     redisContext* c = redisConnectWithTimeout(hp_.host.c_str(), hp_.port, tv);
@@ -301,6 +416,12 @@ class RedisFleetStore final : public FleetStore {
   const HostPort hp_;
   std::mutex mu_;
   redisContext* ctx_ = nullptr;
+  // The subscription (Subscribe): its thread, and the socket Unsubscribe shuts down to wake it.
+  std::mutex sub_mu_;
+  std::condition_variable sub_cv_;
+  int sub_fd_ = -1;
+  std::atomic<bool> stop_subscriber_{false};
+  std::thread subscriber_;
 };
 
 }  // namespace

@@ -332,6 +332,52 @@ TEST(FleetCoreTest, EmergencyStopReachesConnectedRobotsAndLatchesForTheOthers) {
   EXPECT_EQ(clear.estops[0].second.revision, 2u);
 }
 
+// Replicas sharing a store. A stop's revision is max(previous + 1, now in us): set at 5 000 000 ns it is
+// 5000, so a stop another replica set later (6000) wins and an older one (4000) changes nothing. Adopt takes
+// a note the core lacks or holds at a lower revision and pushes the attached robot its list; the same
+// revision again changes nothing. A detached robot's notes are left to the ledger (ReleaseIfDetached).
+TEST(FleetCoreTest, StopsOrderByTimeAndAdoptTakesOnlyWhatIsNewer) {
+  Log log;
+  FleetCore core({true, 8, 250.0}, {"r1"});
+  auto link = std::make_shared<FakeLink>("r1", &log);
+  ASSERT_TRUE(core.Attach("r1", link, 0).ok());
+  std::vector<std::string> stopped;
+  FleetEffects fx = core.EmergencyStop(true, "here", {"r1"}, 5'000'000, &stopped);
+  ASSERT_EQ(fx.estops.size(), 1u);
+  EXPECT_EQ(fx.estops[0].second.revision, 5000u);
+  EXPECT_TRUE(core.Adopt("r1", {}, EstopRecord{false, "", 4000}, 1).calls.empty()) << "an older stop";
+  FleetEffects newer = core.Adopt("r1", {}, EstopRecord{false, "", 6000}, 1);
+  ASSERT_EQ(newer.calls.size(), 1u);
+  EXPECT_EQ(newer.calls[0].kind, LinkCall::Kind::kEmergencyStop);
+  EXPECT_FALSE(newer.calls[0].estop.engaged);
+  EXPECT_EQ(newer.events.size(), 1u);
+  // Set again here after that: max(6000 + 1, 5000) = 6001.
+  EXPECT_EQ(core.EmergencyStop(true, "again", {"r1"}, 5'000'000, &stopped).estops[0].second.revision, 6001u);
+
+  TrackedNote n = Note("n1", 20.0);
+  n.revision = 3;
+  FleetEffects adopted = core.Adopt("r1", {n}, std::nullopt, 1);
+  ASSERT_EQ(adopted.calls.size(), 1u);
+  EXPECT_EQ(adopted.calls[0].kind, LinkCall::Kind::kInstructions);
+  EXPECT_EQ(adopted.calls[0].note_ids, (std::vector<std::string>{"n1"}));
+  EXPECT_TRUE(core.Adopt("r1", {n}, std::nullopt, 1).calls.empty()) << "the same revision";
+  n.revision = 4;
+  n.state = NoteState::kAcknowledged;
+  EXPECT_EQ(core.Adopt("r1", {n}, std::nullopt, 1).calls.size(), 1u) << "a newer revision";
+  EXPECT_TRUE(core.Adopt("nobody", {n}, std::nullopt, 1).calls.empty());
+
+  EXPECT_FALSE(core.ReleaseIfDetached("r1")) << "attached here: it keeps its notes";
+  core.Detach("r1", link.get());
+  EXPECT_TRUE(core.ReleaseIfDetached("r1"));
+  EXPECT_TRUE(core.Find("r1")->instructions.empty());
+
+  core.Learn("r9");  // closed membership: an unconfigured robot stays unknown
+  EXPECT_FALSE(core.Find("r9").has_value());
+  FleetCore open({false, 8, 250.0}, {});
+  open.Learn("x");
+  EXPECT_TRUE(open.Find("x").has_value());
+}
+
 // --- FleetHub: effects made in order, the store in the middle of SendInstruction, one failure policy.
 
 struct HubEnv {

@@ -2,15 +2,20 @@
 // the Redis store — round trips, the revision rule (a write older than the stored one changes nothing),
 // active notes in issue order after reopening, the audit log's order — then what is particular to each:
 // upgrading an old SQLite database, a path that cannot be opened; Redis killed (SIGKILL) and restarted on
-// its append-only file, Redis down, key prefixes. Each test has its own temporary directory and its own
-// redis-server on a free loopback port; no pace-server, no model.
+// its append-only file, Redis down, key prefixes, messages between replicas. Each test has its own temporary
+// directory and its own redis-server on a free loopback port; no pace-server, no model.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <condition_variable>
 #include <filesystem>
+#include <functional>
+#include <mutex>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "../support/redis_server.h"
 #include "pace/server/config.h"
@@ -138,6 +143,18 @@ TEST_P(FleetStoreContractTest, ActiveNotesComeBackInIssueOrderAfterReopening) {
   EXPECT_EQ((*audit)[1].action, "deliver");
   EXPECT_EQ((*audit)[0].stamp_unix_ns, 1);
   EXPECT_EQ((*audit)[0].detail, "x");
+  // One robot's active notes (what a replica reads when the robot connects): "early" and "later" are r1's;
+  // r2's note and the robot "r" (a prefix of r1 and r2 in the Redis key) are not.
+  TrackedNote other = Note("theirs", NoteState::kAccepted, 1, /*issued=*/150);
+  other.robot_id = "r2";
+  ASSERT_TRUE((*store)->SaveNote(other).ok());
+  StatusOr<std::vector<TrackedNote>> r1 = (*store)->LoadActiveNotesOf("r1");
+  ASSERT_TRUE(r1.ok());
+  ASSERT_EQ(r1->size(), 2u);
+  EXPECT_EQ((*r1)[0].instruction_id, "early");
+  EXPECT_EQ((*r1)[1].instruction_id, "later");
+  ASSERT_EQ((*store)->LoadActiveNotesOf("r2")->size(), 1u);
+  EXPECT_TRUE((*store)->LoadActiveNotesOf("r")->empty());
 }
 
 TEST(SqliteFleetStoreTest, ADatabaseFromBeforeRevisionsIsUpgradedInPlace) {
@@ -200,6 +217,56 @@ TEST(RedisFleetStoreTest, NothingAcknowledgedIsLostWhenRedisIsKilledAndRestarted
   ASSERT_TRUE(active.ok()) << active.status().ToString();
   EXPECT_EQ(active->size(), 50u);
   EXPECT_TRUE((*store)->LoadEstops()->at("r1").engaged);
+}
+
+// Messages between replicas (fleet_store.h): a message published on a channel reaches the subscriber with
+// the store's prefix taken off; another channel's does not. When Redis is killed and restarted the
+// subscription comes back by itself, and on_subscribed runs again (twice in all), so the subscriber knows
+// to read the ledger for what it missed.
+TEST(RedisFleetStoreTest, SubscribersGetTheirChannelsAndResubscribeAfterARestart) {
+  TempDir dir;
+  testing::RedisServer redis(PACE_REDIS_SERVER, dir.path.string());
+  ASSERT_EQ(redis.Start(), "");
+  RedisStoreConfig c;
+  c.address = redis.address();
+  auto sub = OpenRedisFleetStore(c);
+  auto pub = OpenRedisFleetStore(c);
+  ASSERT_TRUE(sub.ok() && pub.ok());
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<std::string> got;
+  int subscribed = 0;
+  ASSERT_TRUE((*sub)
+                  ->Subscribe(
+                      {"replica:B", "fleet"},
+                      [&](const std::string& channel, const std::string& message) {
+                        std::lock_guard<std::mutex> lock(mu);
+                        got.push_back(channel + " " + message);
+                        cv.notify_all();
+                      },
+                      [&] {
+                        std::lock_guard<std::mutex> lock(mu);
+                        ++subscribed;
+                        cv.notify_all();
+                      })
+                  .ok());
+  auto wait = [&](const std::function<bool()>& done) {
+    std::unique_lock<std::mutex> lock(mu);
+    return cv.wait_for(lock, std::chrono::seconds(10), done);
+  };
+  ASSERT_TRUE(wait([&] { return subscribed == 1; }));
+  ASSERT_TRUE((*pub)->Publish("replica:A", "not for B").ok());
+  ASSERT_TRUE((*pub)->Publish("replica:B", "sync\tr1").ok());
+  ASSERT_TRUE((*pub)->Publish("fleet", "sync\tr2\tr3").ok());
+  ASSERT_TRUE(wait([&] { return got.size() >= 2; }));
+  EXPECT_EQ(got, (std::vector<std::string>{"replica:B sync\tr1", "fleet sync\tr2\tr3"}));
+  redis.Kill();
+  ASSERT_EQ(redis.Start(), "");
+  ASSERT_TRUE(wait([&] { return subscribed == 2; })) << "no resubscription after the restart";
+  ASSERT_TRUE((*pub)->Publish("fleet", "after").ok());
+  ASSERT_TRUE(wait([&] { return got.size() == 3; }));
+  EXPECT_EQ(got.back(), "fleet after");
+  (*sub)->Unsubscribe();  // returns promptly although the subscription blocks in a read
 }
 
 // Presence (fleet_store.h): written with an expiry, cleared only by the replica that holds it, read back

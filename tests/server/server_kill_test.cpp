@@ -13,6 +13,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <map>
@@ -267,13 +268,25 @@ std::optional<v1::RobotStatus> StatusOn(int port, const std::string& robot) {
   return std::nullopt;
 }
 
-// Two replicas on one Redis (server/README.md, "Several replicas"). What is there: presence. Each replica
-// writes which robots it holds about once a second, with an expiry of 5 s. ListRobots on either replica
-// shows the robot connected, naming the other replica when that one holds it. A note sent through the
-// replica that does not hold the robot is REJECTED, naming the holder (it could not reach the robot). An
-// emergency stop through it answers held_elsewhere for that robot. When the holder is SIGKILLed, its entry
-// expires and the robot shows disconnected until it reconnects, to the other replica.
-TEST(ServerKillTest, ReplicasSharingRedisShowEveryRobotAndSayWhereItIs) {
+// The ids of the robot's newest instruction list, with repeats.
+std::vector<std::string> NewestListIds(TestRobot& robot) {
+  std::vector<std::string> ids;
+  robot.Count([&](const v1::FleetMessage& m) {
+    if (!m.has_instructions()) return false;
+    ids.clear();
+    for (const auto& i : m.instructions().instructions()) ids.push_back(i.instruction_id());
+    return true;
+  });
+  return ids;
+}
+
+// Two replicas on one Redis (server/README.md, "Several replicas"). Each replica writes which robots it
+// holds about once a second (5 s expiry): ListRobots on either shows the robot connected and names the
+// holder. A note sent through the replica that does not hold the robot is stored there and announced; the
+// holder reads it from the ledger and the robot gets it. An emergency stop through it reaches the robot
+// the same way. When the holder is SIGKILLed, the robot reconnects to the other replica and gets every
+// accepted note it has not acknowledged, each once, and its latched stop.
+TEST(ServerKillTest, ReplicasSharingRedisDeliverNotesAndStopsWhereverTheRobotIs) {
   Env env;
   testing::RedisServer redis(PACE_REDIS_SERVER, env.dir);
   ASSERT_EQ(redis.Start(), "");
@@ -300,12 +313,15 @@ TEST(ServerKillTest, ReplicasSharingRedisShowEveryRobotAndSayWhereItIs) {
     EXPECT_FALSE(r2_on_b->connected()) << "r2 is connected nowhere";
 
     std::string why;
-    EXPECT_EQ(SendNote(port_b, "through-b", &why), v1::DELIVERY_STATE_REJECTED);
+    EXPECT_EQ(SendNote(port_b, "through-b", &why), v1::DELIVERY_STATE_ACCEPTED) << why;
     EXPECT_NE(why.find("replica \"A\""), std::string::npos) << why;
-    EXPECT_EQ(SendNote(port_a, "through-a", &why), v1::DELIVERY_STATE_ACCEPTED) << why;
     EXPECT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) {
       return m.has_instructions() && m.instructions().instructions_size() == 1 &&
-             m.instructions().instructions(0).instruction_id() == "through-a";
+             m.instructions().instructions(0).instruction_id() == "through-b";
+    })) << "the note sent through B never reached r1 on A";
+    EXPECT_EQ(SendNote(port_a, "through-a", &why), v1::DELIVERY_STATE_ACCEPTED) << why;
+    EXPECT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) {
+      return m.has_instructions() && m.instructions().instructions_size() == 2;
     }));
 
     auto stub = Stub(port_b);
@@ -320,6 +336,11 @@ TEST(ServerKillTest, ReplicasSharingRedisShowEveryRobotAndSayWhereItIs) {
     ASSERT_TRUE(stub->EmergencyStop(&ctx, req, &stop).ok());
     ASSERT_EQ(stop.held_elsewhere().count("r1"), 1u);
     EXPECT_EQ(stop.held_elsewhere().at("r1"), "A");
+    EXPECT_EQ(stop.relay_error(), "");
+    EXPECT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) {
+      return m.has_emergency_stop() && m.emergency_stop().engaged() &&
+             m.emergency_stop().reason() == "through the other replica";
+    })) << "the stop sent through B never reached r1 on A";
 
     a.Kill();
     // A's entry expires within its 5 s (no one clears it).
@@ -328,6 +349,15 @@ TEST(ServerKillTest, ReplicasSharingRedisShowEveryRobotAndSayWhereItIs) {
   }
   TestRobot back(port_b, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
   ASSERT_TRUE(back.WaitFor(IsWelcome()));
+  EXPECT_TRUE(back.WaitFor([](const v1::FleetMessage& m) {
+    return m.has_emergency_stop() && m.emergency_stop().engaged();
+  })) << "the latched stop did not follow r1 to B";
+  EXPECT_TRUE(back.WaitFor([](const v1::FleetMessage& m) {
+    return m.has_instructions() && m.instructions().instructions_size() == 2;
+  })) << "the unacknowledged notes did not follow r1 to B";
+  std::vector<std::string> ids = NewestListIds(back);
+  std::sort(ids.begin(), ids.end());
+  EXPECT_EQ(ids, (std::vector<std::string>{"through-a", "through-b"})) << "each note once";
   EXPECT_TRUE(WaitForRobot(port_b, "r1",
                            [](const v1::RobotStatus& s) { return s.connected() && s.replica().empty(); }));
   std::string why;

@@ -214,12 +214,27 @@ class FleetCore {
   // the reservation.
   FleetEffects Commit(const std::string& instruction_id, const std::string& robot_id, const Status& stored,
                       const std::string& what, int64_t now);
-  // Sets the stop of each known target; `*stopped` gets the robots whose state was set.
+  // Sets the stop of each known target; `*stopped` gets the robots whose state was set. The revision is
+  // max(previous + 1, now in microseconds), so stops set by different replicas order by time in a shared
+  // store.
   FleetEffects EmergencyStop(bool engage, const std::string& reason, const std::vector<std::string>& targets,
                              int64_t now, std::vector<std::string>* stopped);
 
   std::vector<RobotSnapshot> List() const;
   std::optional<RobotSnapshot> Find(const std::string& robot_id) const;
+
+  // --- Replicas sharing a store (server/README.md, "Several replicas"): a replica keeps the notes of the
+  // robots whose stream it holds; the ledger keeps the rest.
+  // Takes what the store holds for a robot: each active note this core lacks, or holds at a lower
+  // revision, and the stop when its revision is higher. Pushes the robot its list and the stop when they
+  // changed and it is attached here. Nothing for a robot this core does not know.
+  FleetEffects Adopt(const std::string& robot_id, std::vector<TrackedNote> notes,
+                     const std::optional<EstopRecord>& estop, int64_t now);
+  // Makes a robot another replica holds known here (a no-op for one not configured under closed
+  // membership), so that notes and stops can address it.
+  void Learn(const std::string& robot_id);
+  // Forgets the robot's committed notes when no stream of it is attached here; returns whether it did.
+  bool ReleaseIfDetached(const std::string& robot_id);
 
  private:
   struct Note {

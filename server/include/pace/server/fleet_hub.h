@@ -34,6 +34,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <utility>
@@ -81,9 +82,10 @@ struct NoteOutcome {
 struct EstopOutcome {
   std::vector<std::string> robot_ids;  // robots whose stop state was set
   Status stored;                       // the store's error when the stop could not be recorded
-  // Robots whose stream another replica holds, with its name: their stop is set and recorded here, but
-  // this replica cannot push it to them (server/README.md, "Several replicas").
+  // Robots whose stream another replica holds, with its name: their stop is recorded here and announced
+  // to the other replicas, and the holder pushes it (server/README.md, "Several replicas").
   std::map<std::string, std::string> elsewhere;
+  Status announced;  // the error when the announcement to the other replicas failed
 };
 
 class FleetHub {
@@ -111,11 +113,19 @@ class FleetHub {
   // REJECTED (too many pending, or the store failed: its message), UNKNOWN_ROBOT, or the state of an
   // earlier note with the same id.
   StatusOr<NoteOutcome> Send(const NoteRequest& request);
-  // INVALID_ARGUMENT when no robot is addressed.
+  // INVALID_ARGUMENT when no robot is addressed. With replicas sharing a store, the stop of a robot
+  // another replica holds is recorded here and announced to that replica, which pushes it; all_robots is
+  // announced to every replica, each of which stops every robot it knows.
   StatusOr<EstopOutcome> EmergencyStop(bool engage, const std::string& reason, bool all_robots,
                                        const std::vector<std::string>& robot_ids);
 
   void StartExpiryClock();
+
+  // A robot stream attached or detached (the core's Attach / Detach, then, with replicas sharing a store,
+  // the ledger: an attached robot is given what the store holds for it, a detached one's notes are left
+  // to the ledger and the next replica that holds it).
+  StatusOr<FleetEffects> Attach(const std::string& robot_id, std::shared_ptr<RobotLink> link, int64_t now);
+  FleetEffects Detach(const std::string& robot_id, const RobotLink* link, const std::string& why);
 
   // Robots of `ids` whose stream another replica holds now (not this one), with their presence. Empty
   // without presence, or when the store cannot be read (logged).
@@ -149,6 +159,22 @@ class FleetHub {
   std::thread clock_;
   std::thread presence_;  // PresenceLoop, with the clock, when there is presence
   void PresenceLoop();
+
+  // Replicas sharing a store: messages from the others mark robots to read from the store again, and one
+  // thread (SyncLoop) reads them and adopts what it finds into the core, so no gRPC thread and not the
+  // subscription's waits for the store.
+  bool shared() const { return !options_.replica_id.empty() && store_->shared(); }
+  void OnReplicaMessage(const std::string& channel, const std::string& message);
+  // EmergencyStop on `targets` without the announcement to every replica that all_robots makes.
+  StatusOr<EstopOutcome> EmergencyStopHere(bool engage, const std::string& reason,
+                                           const std::vector<std::string>& targets);
+  void MarkForSync(const std::vector<std::string>& robots);
+  void SyncLoop();
+  std::mutex sync_mu_;
+  std::condition_variable sync_cv_;
+  std::set<std::string> to_sync_;
+  bool stop_sync_ = false;
+  std::thread sync_;
 
   std::mutex write_mu_;
   std::condition_variable write_cv_;                                          // something to write, or stop

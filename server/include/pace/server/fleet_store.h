@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -80,12 +81,43 @@ class FleetStore {
     return std::map<std::string, RobotPresence>{};
   }
 
+  // Messages between the replicas that share the store (Redis pub/sub; none for a store that is not
+  // shared). Channel names are the caller's; the store puts its key prefix before them. A message reaches
+  // the replicas subscribed at that moment only: one that is reconnecting misses it, which is why
+  // on_subscribed runs after every (re)subscription, for the caller to read the ledger again.
+  using MessageHandler = std::function<void(const std::string& channel, const std::string& message)>;
+  virtual Status Publish(const std::string& channel, const std::string& message) {
+    (void)channel;
+    (void)message;
+    return Status::Ok();
+  }
+  // Delivers the messages of `channels` on a thread of the store's own, reconnecting with backoff, until
+  // Unsubscribe() or the store's destruction. One subscription per store.
+  virtual Status Subscribe(const std::vector<std::string>& channels, MessageHandler on_message,
+                           std::function<void()> on_subscribed) {
+    (void)channels;
+    (void)on_message;
+    (void)on_subscribed;
+    return Status::Ok();
+  }
+  virtual void Unsubscribe() {}
+
   // Insert, or replace the stored note when note.revision >= the stored revision (else a no-op).
   virtual Status SaveNote(const TrackedNote& note) = 0;
   virtual StatusOr<std::optional<TrackedNote>> LoadNote(const std::string& instruction_id,
                                                         const std::string& robot_id) = 0;
   // Notes in an active state (accepted, delivered, acknowledged), oldest issue first.
   virtual StatusOr<std::vector<TrackedNote>> LoadActiveNotes() = 0;
+  // The active notes of one robot, oldest issue first (LoadActiveNotes filtered, unless a store does
+  // better).
+  virtual StatusOr<std::vector<TrackedNote>> LoadActiveNotesOf(const std::string& robot_id) {
+    PACE_ASSIGN_OR_RETURN(std::vector<TrackedNote> all, LoadActiveNotes());
+    std::vector<TrackedNote> out;
+    for (TrackedNote& n : all) {
+      if (n.robot_id == robot_id) out.push_back(std::move(n));
+    }
+    return out;
+  }
   virtual Status Audit(const AuditEntry& entry) = 0;
   virtual StatusOr<std::vector<AuditEntry>> ReadAudit() = 0;  // in the order written
   // Insert, or replace when estop.revision >= the stored revision (else a no-op).
