@@ -1,6 +1,6 @@
 if(PACE_BUILD_MODELS)
   find_package(nlohmann_json 3 REQUIRED)
-  add_executable(pace-load pace_load.cpp fleet_load.cpp)
+  add_executable(pace-load pace_load.cpp fleet_load.cpp delivery_load.cpp)
   target_link_libraries(pace-load PRIVATE pace::proto pace::models CLI11::CLI11 nlohmann_json::nlohmann_json)
   pace_warnings(pace-load)
 endif()

@@ -3,6 +3,8 @@
 //   pace-load --target 127.0.0.1:50051 --callers 16 --rate 0 --seconds 10
 //   pace-load --target ... --callers 1 --seconds 10 --baseline-model models/weights/compact
 //   pace-load --target ... --robots 8 --robot-rate 5 --seconds 20      (Fleet mode: fleet_load.h)
+//   pace-load --target B --send-through A --robots 64 --notes 200 --stops 20
+//                                                   (Fleet delivery mode: delivery_load.h)
 //
 // N callers, each on its own connection (like N robots), send Forecast requests for T seconds: at R
 // requests/s in total (spread evenly over the callers), or back to back with --rate 0. Prints throughput,
@@ -22,6 +24,7 @@
 #include <random>
 #include <thread>
 
+#include "delivery_load.h"
 #include "fleet_load.h"
 #include "load_common.h"
 #include "pace/core/version.h"
@@ -78,7 +81,23 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 1000.0))
       ->capture_default_str();
   app.add_option("--auth-file", fleet.auth_file, "Fleet mode: the server's auth JSON (robot ids and tokens)");
+  pace::load::DeliveryLoadOptions delivery;
+  app.add_option("--send-through", delivery.send_through,
+                 "Fleet delivery mode (with --robots): the supervisor sends notes and stops through this "
+                 "HOST:PORT (another replica, or --target itself) and their delivery latency is measured");
+  app.add_option("--notes", delivery.notes, "Fleet delivery mode: notes sent, one at a time")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  app.add_option("--stops", delivery.stops, "Fleet delivery mode: emergency stops of every robot")
+      ->check(CLI::Range(0, 10000))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  if (!delivery.send_through.empty()) {
+    delivery.target = target;
+    delivery.robots = fleet.robots;
+    delivery.label = label;
+    return pace::load::RunDeliveryLoad(delivery);
+  }
   if (app.count("--robots") > 0) {
     fleet.target = target;
     fleet.seconds = seconds;

@@ -1,6 +1,7 @@
 #include "pace/server/fleet_hub.h"
 
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -170,6 +171,7 @@ Status FleetHub::CheckTtl(double ttl_s) const {
 StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
   PACE_RETURN_IF_ERROR(CheckTtl(req.ttl_s));
   if (req.instructions.empty()) return InvalidArgumentError("no instructions");
+  if (req.all_robots) LearnPresent();
   const std::vector<std::string> targets = core_.Targets(req.all_robots, req.robot_ids);
   if (targets.empty()) return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
   const int64_t now = UnixNowNs();
@@ -256,7 +258,7 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
 StatusOr<FleetEffects> FleetHub::Attach(const std::string& robot_id, std::shared_ptr<RobotLink> link,
                                         int64_t now) {
   StatusOr<FleetEffects> fx = core_.Attach(robot_id, std::move(link), now);
-  if (fx.ok() && shared()) MarkForSync({robot_id});
+  if (fx.ok() && shared()) MarkForSync({robot_id}, /*with_stops=*/true);
   return fx;
 }
 
@@ -267,33 +269,60 @@ FleetEffects FleetHub::Detach(const std::string& robot_id, const RobotLink* link
 }
 
 void FleetHub::OnReplicaMessage(const std::string& channel, const std::string& message) {
-  // Tab-separated. "sync", robot ids: read these robots from the store again (notes, on this replica's
-  // channel; stops, on "fleet"). "all", sender, 1 or 0, reason: an emergency stop of every robot, set here
-  // on every robot this replica knows, unless it sent it.
-  std::vector<std::string> parts;
-  for (size_t start = 0;;) {
-    const size_t tab = message.find('\t', start);
-    parts.push_back(message.substr(start, tab == std::string::npos ? std::string::npos : tab - start));
-    if (tab == std::string::npos) break;
-    start = tab + 1;
+  // A kind, a tab, then its body. "sync" (on this replica's channel), tab-separated robot ids: read their
+  // notes and stops from the store again. "stops" (on "fleet"), a JSON array of {robot, engaged, reason,
+  // revision}: stops another replica set, pushed here to the robots this replica holds. "all" (on "fleet"),
+  // sender, 1 or 0, reason: an emergency stop of every robot, set here on every robot this replica knows,
+  // unless it sent it.
+  const size_t tab = message.find('\t');
+  const std::string kind = message.substr(0, tab);
+  const std::string body = tab == std::string::npos ? "" : message.substr(tab + 1);
+  if (kind == "sync") {
+    std::vector<std::string> robots;
+    for (size_t start = 0; start < body.size();) {
+      const size_t end = std::min(body.find('\t', start), body.size());
+      if (end > start) robots.push_back(body.substr(start, end - start));
+      start = end + 1;
+    }
+    MarkForSync(robots, /*with_stops=*/false);
+    return;
   }
-  if (parts[0] == "sync") {
-    MarkForSync(std::vector<std::string>(parts.begin() + 1, parts.end()));
-  } else if (parts[0] == "all" && parts.size() >= 4) {
-    if (parts[1] == options_.replica_id) return;
-    const size_t reason_at = parts[0].size() + parts[1].size() + parts[2].size() + 3;  // may hold tabs
-    StatusOr<EstopOutcome> done =
-        EmergencyStopHere(parts[2] == "1", message.substr(reason_at), core_.Targets(true, {}));
-    if (done.ok() && !done->stored.ok()) spdlog::error("fleet: {}", done->stored.ToString());
-  } else {
-    spdlog::warn("fleet: unknown replica message on {}: {}", channel, message.substr(0, 80));
+  if (kind == "stops") {
+    const nlohmann::json records = nlohmann::json::parse(body, nullptr, /*allow_exceptions=*/false);
+    if (records.is_array()) {
+      const int64_t now = UnixNowNs();
+      for (const nlohmann::json& r : records) {
+        if (!r.is_object() || !r.value("robot", nlohmann::json()).is_string()) continue;
+        const std::string robot = r["robot"].get<std::string>();
+        const std::optional<RobotSnapshot> here = core_.Find(robot);
+        if (!here || !here->connected) continue;
+        const EstopRecord stop{r.value("engaged", false), r.value("reason", std::string()),
+                               r.value("revision", uint64_t{0})};
+        Run(core_.Adopt(robot, {}, stop, now));
+      }
+      return;
+    }
   }
+  if (kind == "all") {
+    const size_t second = body.find('\t');
+    const size_t third = second == std::string::npos ? std::string::npos : body.find('\t', second + 1);
+    if (third != std::string::npos) {
+      if (body.compare(0, second, options_.replica_id) == 0) return;  // its own
+      const bool engage = body.compare(second + 1, third - second - 1, "1") == 0;
+      StatusOr<EstopOutcome> done =
+          EmergencyStopHere(engage, body.substr(third + 1), core_.Targets(true, {}));
+      if (done.ok() && !done->stored.ok()) spdlog::error("fleet: {}", done->stored.ToString());
+      return;
+    }
+  }
+  spdlog::warn("fleet: unknown replica message on {}: {}", channel, message.substr(0, 80));
 }
 
-void FleetHub::MarkForSync(const std::vector<std::string>& robots) {
+void FleetHub::MarkForSync(const std::vector<std::string>& robots, bool with_stops) {
   {
     std::lock_guard<std::mutex> lock(sync_mu_);
     to_sync_.insert(robots.begin(), robots.end());
+    sync_stops_ = sync_stops_ || with_stops;
   }
   sync_cv_.notify_one();
 }
@@ -307,6 +336,8 @@ void FleetHub::SyncLoop() {
     if (stop_sync_) return;
     std::set<std::string> robots = std::move(to_sync_);
     to_sync_.clear();
+    const bool with_stops = sync_stops_;
+    sync_stops_ = false;
     lock.unlock();
     std::vector<std::string> here;
     for (const std::string& id : robots) {
@@ -315,7 +346,8 @@ void FleetHub::SyncLoop() {
     }
     bool failed = false;
     if (!here.empty()) {
-      StatusOr<std::map<std::string, EstopRecord>> stops = store_->LoadEstops();
+      StatusOr<std::map<std::string, EstopRecord>> stops = std::map<std::string, EstopRecord>{};
+      if (with_stops) stops = store_->LoadEstops();
       if (!stops.ok()) {
         spdlog::error("fleet: cannot read the emergency stops: {}", stops.status().ToString());
         failed = true;
@@ -337,6 +369,7 @@ void FleetHub::SyncLoop() {
     lock.lock();
     if (failed) {
       to_sync_.insert(here.begin(), here.end());
+      sync_stops_ = sync_stops_ || with_stops;
       sync_cv_.wait_for(lock, std::chrono::seconds(1), [&] { return stop_sync_; });
     }
   }
@@ -344,6 +377,7 @@ void FleetHub::SyncLoop() {
 
 StatusOr<EstopOutcome> FleetHub::EmergencyStop(bool engage, const std::string& reason, bool all_robots,
                                                const std::vector<std::string>& robot_ids) {
+  if (all_robots) LearnPresent();
   const std::vector<std::string> targets = core_.Targets(all_robots, robot_ids);
   if (targets.empty() && !(all_robots && shared())) {
     return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
@@ -386,21 +420,27 @@ StatusOr<EstopOutcome> FleetHub::EmergencyStopHere(bool engage, const std::strin
     more.estops.clear();
     Run(std::move(more));
   }
-  std::string announcement = "sync";
+  // The replicas holding the others get the stops themselves (no store read on their side), before the
+  // records are written here: a stop waits for nothing it does not need.
+  if (shared() && !out.elsewhere.empty()) {
+    nlohmann::json records = nlohmann::json::array();
+    for (const auto& [robot, stop] : stops) {
+      if (!out.elsewhere.count(robot)) continue;
+      records.push_back({{"robot", robot},
+                         {"engaged", stop.engaged},
+                         {"reason", stop.reason},
+                         {"revision", stop.revision}});
+    }
+    out.announced = store_->Publish("fleet", "stops\t" + records.dump());
+    if (!out.announced.ok())
+      spdlog::error("fleet: emergency stop not announced: {}", out.announced.ToString());
+  }
   for (const auto& [robot, stop] : stops) {
     Status s = store_->SaveEstop(robot, stop);
     if (!s.ok()) {
       spdlog::error("fleet: emergency stop for {} not recorded: {}", robot, s.ToString());
       if (out.stored.ok()) out.stored = s.WithPrefix("emergency stop for \"" + robot + "\" not recorded");
     }
-    if (out.elsewhere.count(robot)) announcement += "\t" + robot;
-  }
-  // The replicas holding the others read the recorded stops and push them. Told even when a record
-  // failed: a replica then pushes what the store has, and the failure is reported here.
-  if (shared() && !out.elsewhere.empty()) {
-    out.announced = store_->Publish("fleet", announcement);
-    if (!out.announced.ok())
-      spdlog::error("fleet: emergency stop not announced: {}", out.announced.ToString());
   }
   return out;
 }
@@ -420,7 +460,7 @@ void FleetHub::StartExpiryClock() {
           for (const RobotSnapshot& r : core_.List()) {
             if (r.connected) held.push_back(r.robot_id);
           }
-          MarkForSync(held);
+          MarkForSync(held, /*with_stops=*/true);
         });
     if (!s.ok()) spdlog::error("fleet: no subscription to the other replicas: {}", s.ToString());
   }
@@ -434,6 +474,16 @@ void FleetHub::StartExpiryClock() {
       lock.lock();
     }
   });
+}
+
+void FleetHub::LearnPresent() {
+  if (!shared()) return;
+  StatusOr<std::vector<std::string>> present = store_->ListPresent();
+  if (!present.ok()) {
+    spdlog::error("fleet: cannot list the robots other replicas hold: {}", present.status().ToString());
+    return;
+  }
+  for (const std::string& id : *present) core_.Learn(id);
 }
 
 std::map<std::string, RobotPresence> FleetHub::HeldElsewhere(const std::vector<std::string>& ids) {

@@ -633,6 +633,7 @@ class FleetServiceImpl final : public v1::Fleet::CallbackService {
                                        v1::ListRobotsResponse* resp) override {
     return Unary(ctx, "ListRobots", [&] {
       const int64_t now = UnixNowNs();
+      fleet_->hub->LearnPresent();
       std::vector<RobotSnapshot> robots = fleet_->core().List();
       std::vector<std::string> ids;
       for (const RobotSnapshot& r : robots) ids.push_back(r.robot_id);

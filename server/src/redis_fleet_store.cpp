@@ -48,8 +48,9 @@ return 1
 // KEYS: robot. ARGV: ttl_ms, then the hash's field/value pairs. Replaces the hash and sets its expiry.
 constexpr const char* kSavePresence = R"lua(
 redis.call('DEL', KEYS[1])
-redis.call('HSET', KEYS[1], unpack(ARGV, 2))
+redis.call('HSET', KEYS[1], unpack(ARGV, 3))
 redis.call('PEXPIRE', KEYS[1], ARGV[1])
+redis.call('SADD', KEYS[2], ARGV[2])
 return 1
 )lua";
 
@@ -114,9 +115,11 @@ class RedisFleetStore final : public FleetStore {
     for (const auto& [robot, p] : present) {
       PACE_RETURN_IF_ERROR(Command({"EVAL",
                                     kSavePresence,
-                                    "1",
+                                    "2",
                                     config_.key_prefix + "robot:" + robot,
+                                    config_.key_prefix + "present",
                                     std::to_string(ttl_ms),
+                                    robot,
                                     "replica",
                                     p.replica,
                                     "last_seen_unix_ns",
@@ -207,6 +210,13 @@ class RedisFleetStore final : public FleetStore {
       PACE_ASSIGN_OR_RETURN(TrackedNote n, ParseNote(Fields(r.get())));
       if (IsActive(n.state)) out.push_back(std::move(n));
     }
+    return out;
+  }
+
+  StatusOr<std::vector<std::string>> ListPresent() override {
+    PACE_ASSIGN_OR_RETURN(Reply r, Command({"SMEMBERS", config_.key_prefix + "present"}));
+    std::vector<std::string> out;
+    for (size_t i = 0; i < r->elements; ++i) out.emplace_back(r->element[i]->str, r->element[i]->len);
     return out;
   }
 

@@ -130,6 +130,9 @@ class FleetHub {
   // Robots of `ids` whose stream another replica holds now (not this one), with their presence. Empty
   // without presence, or when the store cannot be read (logged).
   std::map<std::string, RobotPresence> HeldElsewhere(const std::vector<std::string>& ids);
+  // With replicas sharing a store: makes every robot that has had a presence known here (FleetCore::Learn),
+  // so ListRobots and all_robots cover robots only other replicas have seen. Logged when the store fails.
+  void LearnPresent();
   const std::string& replica_id() const { return options_.replica_id; }
   // Stops the clock, closes every robot link (UNAVAILABLE) and writes what is queued; writes after it are
   // made on the caller's thread. Idempotent.
@@ -168,11 +171,13 @@ class FleetHub {
   // EmergencyStop on `targets` without the announcement to every replica that all_robots makes.
   StatusOr<EstopOutcome> EmergencyStopHere(bool engage, const std::string& reason,
                                            const std::vector<std::string>& targets);
-  void MarkForSync(const std::vector<std::string>& robots);
+  // with_stops: read their latched stops too (a robot attaching, a resubscription), not only their notes.
+  void MarkForSync(const std::vector<std::string>& robots, bool with_stops);
   void SyncLoop();
   std::mutex sync_mu_;
   std::condition_variable sync_cv_;
   std::set<std::string> to_sync_;
+  bool sync_stops_ = false;
   bool stop_sync_ = false;
   std::thread sync_;
 

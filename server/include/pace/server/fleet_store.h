@@ -102,6 +102,10 @@ class FleetStore {
   }
   virtual void Unsubscribe() {}
 
+  // Every robot that has had a presence on this store (held now or not), so that a replica can list and
+  // address robots only other replicas have seen.
+  virtual StatusOr<std::vector<std::string>> ListPresent() { return std::vector<std::string>{}; }
+
   // Insert, or replace the stored note when note.revision >= the stored revision (else a no-op).
   virtual Status SaveNote(const TrackedNote& note) = 0;
   virtual StatusOr<std::optional<TrackedNote>> LoadNote(const std::string& instruction_id,
