@@ -4,7 +4,8 @@
 Usage: check_deploy.py REPO BIN_DIR
 
 Checked, each from the files themselves (nothing here is run in a container):
-- deploy/compose.yaml and every deploy/k8s/*.yaml parse as YAML.
+- every deploy/compose*.yaml and deploy/k8s/*.yaml parses as YAML.
+- Services and containers of other images (Redis) are checked no further: only this project's image is.
 - Every --flag in the Dockerfile's ENTRYPOINT, compose's command/entrypoint lists and the Kubernetes
   containers' args is one that the program's --help names. The program is the first word of an entrypoint;
   a bare command or args list goes to the image's ENTRYPOINT, which is pace-server.
@@ -121,19 +122,32 @@ else:
         problems.append("Dockerfile: apt-get install --simulate of the runtime packages failed:\n" +
                         (r.stderr or r.stdout).strip())
 
+def ours(image):
+    """Whether a compose service or container runs this project's image (built by deploy/Dockerfile)."""
+    return image is None or image.split(":", 1)[0] == "pace-server"
+
+
 # --- compose.
-compose = yaml.safe_load(open(os.path.join(deploy, "compose.yaml")))
-for name, svc in (compose.get("services") or {}).items():
-    where = f"compose.yaml services.{name}"
-    if "entrypoint" in svc:
-        ep = svc["entrypoint"]
-        check_flags(where + ".entrypoint", os.path.basename(ep[0]), ep[1:])
-    if "command" in svc:
-        check_flags(where + ".command", image_program, svc["command"])
-    for p in svc.get("ports", []):
-        container = int(str(p).rsplit(":", 1)[-1].split("/")[0])
-        if container not in exposed:
-            problems.append(f"{where}: publishes container port {container}, which the image does not expose")
+for compose_path in sorted(glob.glob(os.path.join(deploy, "compose*.yaml"))):
+    compose_name = os.path.basename(compose_path)
+    try:
+        compose = yaml.safe_load(open(compose_path))
+    except yaml.YAMLError as e:
+        problems.append(f"{compose_name}: not YAML: {e}")
+        continue
+    for name, svc in (compose.get("services") or {}).items():
+        where = f"{compose_name} services.{name}"
+        if not ours(svc.get("image")):
+            continue
+        if "entrypoint" in svc:
+            ep = svc["entrypoint"]
+            check_flags(where + ".entrypoint", os.path.basename(ep[0]), ep[1:])
+        if "command" in svc:
+            check_flags(where + ".command", image_program, svc["command"])
+        for p in svc.get("ports", []):
+            container = int(str(p).rsplit(":", 1)[-1].split("/")[0])
+            if container not in exposed:
+                problems.append(f"{where}: publishes container port {container}, which the image does not expose")
 
 # --- Kubernetes.
 for path in sorted(glob.glob(os.path.join(deploy, "k8s", "*.yaml"))):
@@ -148,6 +162,10 @@ for path in sorted(glob.glob(os.path.join(deploy, "k8s", "*.yaml"))):
         spec = (d.get("spec") or {}).get("template", {}).get("spec", {})
         for c in spec.get("containers", []):
             where = f"{rel} {d['kind']}/{d['metadata']['name']} container {c['name']}"
+            if not ours(c.get("image")):  # its port names still count for the Services below
+                for p in c.get("ports", []):
+                    container_ports[p.get("name")] = p["containerPort"]
+                continue
             if "command" in c:
                 check_flags(where + ".command", os.path.basename(c["command"][0]), c["command"][1:] + c.get("args", []))
             else:
