@@ -94,7 +94,7 @@ struct EpisodeConfig {
   planner::GoalMetric goal_metric =
       planner::GoalMetric::kGeodesic;  // planner goal distance (planner default)
   int collision_horizon_steps = 0;     // planner cost.collision_horizon_steps (0: whole horizon, the default)
-  int avoidable_after_steps = -1;     // planner cost.avoidable_after_steps (< 0: the planner's default)
+  int avoidable_after_steps = -1;      // planner cost.avoidable_after_steps (< 0: the planner's default)
   int stall_free_horizon_steps = -1;   // planner stall_free_horizon_steps (< 0: the planner's default)
   int stall_free_rollouts = -1;        // planner stall_free_rollouts (< 0: the planner's default; 0: off)
   double reverse_max_mps = -1.0;       // fastest reverse of planner and plant (< 0: the preset's, -v_max)
