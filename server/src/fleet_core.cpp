@@ -434,22 +434,20 @@ FleetEffects FleetCore::EmergencyStop(bool engage, const std::string& reason,
 }
 
 FleetEffects FleetCore::Adopt(const std::string& robot_id, std::vector<TrackedNote> notes,
-                              const std::optional<EstopRecord>& estop, int64_t now) {
+                              const std::optional<EstopRecord>& estop) {
   FleetEffects fx;
   std::lock_guard<std::mutex> lock(mu_);
   Robot* r = FindLocked(robot_id);
   if (r == nullptr) return fx;
   if (estop && estop->revision > r->estop.revision) {
     r->estop = *estop;
-    if (r->link) {
+    if (r->link) {  // no event: the replica that set the stop announced it
       LinkCall c;
       c.kind = LinkCall::Kind::kEmergencyStop;
       c.link = r->link;
       c.estop = r->estop;
       fx.calls.push_back(std::move(c));
     }
-    fx.events.push_back(Event(FleetEventType::kEmergencyStop, robot_id, "", now,
-                              r->estop.engaged ? "engaged: " + r->estop.reason : "cleared"));
   }
   bool changed = false;
   for (TrackedNote& n : notes) {

@@ -68,6 +68,14 @@ void FleetHub::Run(FleetEffects fx) {
   if (events_ != nullptr) {
     for (const FleetEvent& e : fx.events) events_->Publish(e);
   }
+  if (shared() && !fx.events.empty()) {  // the other replicas' watchers see them too (WriterLoop)
+    std::lock_guard<std::mutex> lock(write_mu_);
+    for (FleetEvent& e : fx.events) {
+      if (pending_events_.size() >= kMaxPendingAudit) pending_events_.pop_front();
+      pending_events_.push_back(std::move(e));
+    }
+    write_cv_.notify_one();
+  }
   for (LinkCall& c : fx.calls) {
     if (c.kind != LinkCall::Kind::kEmergencyStop && c.kind != LinkCall::Kind::kClose) Call(c);
   }
@@ -127,12 +135,24 @@ void FleetHub::WriterLoop() {
     std::vector<std::pair<std::string, EstopRecord>> estops(pending_estops_.begin(), pending_estops_.end());
     std::vector<AuditEntry> audit(std::make_move_iterator(pending_audit_.begin()),
                                   std::make_move_iterator(pending_audit_.end()));
+    std::vector<FleetEvent> events(std::make_move_iterator(pending_events_.begin()),
+                                   std::make_move_iterator(pending_events_.end()));
     pending_notes_.clear();
     pending_estops_.clear();
     pending_audit_.clear();
+    pending_events_.clear();
     writing_ = true;
     lock.unlock();
     WriteNow(notes, estops, audit);
+    for (const FleetEvent& e : events) {
+      const nlohmann::json j = {{"from", options_.replica_id}, {"type", static_cast<int>(e.type)},
+                                {"robot", e.robot_id},         {"instruction", e.instruction_id},
+                                {"stamp", e.stamp_unix_ns},    {"message", e.message},
+                                {"latency_ms", e.latency_ms}};
+      if (Status s = store_->Publish("events", "event\t" + j.dump()); !s.ok()) {
+        spdlog::error("fleet: event not relayed to the other replicas: {}", s.ToString());
+      }
+    }
     lock.lock();
     writing_ = false;
     idle_cv_.notify_all();
@@ -142,7 +162,8 @@ void FleetHub::WriterLoop() {
 }
 
 bool FleetHub::PendingLocked() const {
-  return !pending_notes_.empty() || !pending_estops_.empty() || !pending_audit_.empty();
+  return !pending_notes_.empty() || !pending_estops_.empty() || !pending_audit_.empty() ||
+         !pending_events_.empty();
 }
 
 void FleetHub::Flush() {
@@ -269,11 +290,20 @@ FleetEffects FleetHub::Detach(const std::string& robot_id, const RobotLink* link
 }
 
 void FleetHub::OnReplicaMessage(const std::string& channel, const std::string& message) {
+  try {
+    HandleReplicaMessage(channel, message);
+  } catch (const std::exception& e) {  // a field of the wrong type in a JSON body
+    spdlog::warn("fleet: bad replica message on {} ({}): {}", channel, e.what(), message.substr(0, 80));
+  }
+}
+
+void FleetHub::HandleReplicaMessage(const std::string& channel, const std::string& message) {
   // A kind, a tab, then its body. "sync" (on this replica's channel), tab-separated robot ids: read their
   // notes and stops from the store again. "stops" (on "fleet"), a JSON array of {robot, engaged, reason,
   // revision}: stops another replica set, pushed here to the robots this replica holds. "all" (on "fleet"),
   // sender, 1 or 0, reason: an emergency stop of every robot, set here on every robot this replica knows,
-  // unless it sent it.
+  // unless it sent it. "event" (on "events"), a JSON FleetEvent with its sender: for this replica's
+  // watchers, unless it sent it.
   const size_t tab = message.find('\t');
   const std::string kind = message.substr(0, tab);
   const std::string body = tab == std::string::npos ? "" : message.substr(tab + 1);
@@ -290,7 +320,6 @@ void FleetHub::OnReplicaMessage(const std::string& channel, const std::string& m
   if (kind == "stops") {
     const nlohmann::json records = nlohmann::json::parse(body, nullptr, /*allow_exceptions=*/false);
     if (records.is_array()) {
-      const int64_t now = UnixNowNs();
       for (const nlohmann::json& r : records) {
         if (!r.is_object() || !r.value("robot", nlohmann::json()).is_string()) continue;
         const std::string robot = r["robot"].get<std::string>();
@@ -298,10 +327,28 @@ void FleetHub::OnReplicaMessage(const std::string& channel, const std::string& m
         if (!here || !here->connected) continue;
         const EstopRecord stop{r.value("engaged", false), r.value("reason", std::string()),
                                r.value("revision", uint64_t{0})};
-        Run(core_.Adopt(robot, {}, stop, now));
+        Run(core_.Adopt(robot, {}, stop));
       }
       return;
     }
+  }
+  if (kind == "event") {
+    const nlohmann::json j = nlohmann::json::parse(body, nullptr, /*allow_exceptions=*/false);
+    if (j.is_object() && j.value("from", std::string()) != options_.replica_id) {
+      const int type = j.value("type", 0);
+      if (type >= static_cast<int>(FleetEventType::kConnected) &&
+          type <= static_cast<int>(FleetEventType::kEmergencyStop)) {
+        FleetEvent e;
+        e.type = static_cast<FleetEventType>(type);
+        e.robot_id = j.value("robot", std::string());
+        e.instruction_id = j.value("instruction", std::string());
+        e.stamp_unix_ns = j.value("stamp", int64_t{0});
+        e.message = j.value("message", std::string());
+        e.latency_ms = j.value("latency_ms", 0.0);
+        if (events_ != nullptr) events_->Publish(e);
+      }
+    }
+    if (j.is_object()) return;
   }
   if (kind == "all") {
     const size_t second = body.find('\t');
@@ -363,7 +410,7 @@ void FleetHub::SyncLoop() {
         if (stops.ok()) {
           if (auto s = stops->find(id); s != stops->end()) stop = s->second;
         }
-        Run(core_.Adopt(id, *std::move(notes), stop, UnixNowNs()));
+        Run(core_.Adopt(id, *std::move(notes), stop));
       }
     }
     lock.lock();
@@ -450,7 +497,7 @@ void FleetHub::StartExpiryClock() {
     presence_ = std::thread([this] { PresenceLoop(); });
     sync_ = std::thread([this] { SyncLoop(); });
     const Status s = store_->Subscribe(
-        {"replica:" + options_.replica_id, "fleet"},
+        {"replica:" + options_.replica_id, "fleet", "events"},
         [this](const std::string& channel, const std::string& message) {
           OnReplicaMessage(channel, message);
         },

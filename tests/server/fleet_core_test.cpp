@@ -345,26 +345,26 @@ TEST(FleetCoreTest, StopsOrderByTimeAndAdoptTakesOnlyWhatIsNewer) {
   FleetEffects fx = core.EmergencyStop(true, "here", {"r1"}, 5'000'000, &stopped);
   ASSERT_EQ(fx.estops.size(), 1u);
   EXPECT_EQ(fx.estops[0].second.revision, 5000u);
-  EXPECT_TRUE(core.Adopt("r1", {}, EstopRecord{false, "", 4000}, 1).calls.empty()) << "an older stop";
-  FleetEffects newer = core.Adopt("r1", {}, EstopRecord{false, "", 6000}, 1);
+  EXPECT_TRUE(core.Adopt("r1", {}, EstopRecord{false, "", 4000}).calls.empty()) << "an older stop";
+  FleetEffects newer = core.Adopt("r1", {}, EstopRecord{false, "", 6000});
   ASSERT_EQ(newer.calls.size(), 1u);
   EXPECT_EQ(newer.calls[0].kind, LinkCall::Kind::kEmergencyStop);
   EXPECT_FALSE(newer.calls[0].estop.engaged);
-  EXPECT_EQ(newer.events.size(), 1u);
+  EXPECT_TRUE(newer.events.empty()) << "the replica that set it announced it";
   // Set again here after that: max(6000 + 1, 5000) = 6001.
   EXPECT_EQ(core.EmergencyStop(true, "again", {"r1"}, 5'000'000, &stopped).estops[0].second.revision, 6001u);
 
   TrackedNote n = Note("n1", 20.0);
   n.revision = 3;
-  FleetEffects adopted = core.Adopt("r1", {n}, std::nullopt, 1);
+  FleetEffects adopted = core.Adopt("r1", {n}, std::nullopt);
   ASSERT_EQ(adopted.calls.size(), 1u);
   EXPECT_EQ(adopted.calls[0].kind, LinkCall::Kind::kInstructions);
   EXPECT_EQ(adopted.calls[0].note_ids, (std::vector<std::string>{"n1"}));
-  EXPECT_TRUE(core.Adopt("r1", {n}, std::nullopt, 1).calls.empty()) << "the same revision";
+  EXPECT_TRUE(core.Adopt("r1", {n}, std::nullopt).calls.empty()) << "the same revision";
   n.revision = 4;
   n.state = NoteState::kAcknowledged;
-  EXPECT_EQ(core.Adopt("r1", {n}, std::nullopt, 1).calls.size(), 1u) << "a newer revision";
-  EXPECT_TRUE(core.Adopt("nobody", {n}, std::nullopt, 1).calls.empty());
+  EXPECT_EQ(core.Adopt("r1", {n}, std::nullopt).calls.size(), 1u) << "a newer revision";
+  EXPECT_TRUE(core.Adopt("nobody", {n}, std::nullopt).calls.empty());
 
   EXPECT_FALSE(core.ReleaseIfDetached("r1")) << "attached here: it keeps its notes";
   core.Detach("r1", link.get());

@@ -284,8 +284,9 @@ std::vector<std::string> NewestListIds(TestRobot& robot) {
 // holds about once a second (5 s expiry): ListRobots on either shows the robot connected and names the
 // holder. A note sent through the replica that does not hold the robot is stored there and announced; the
 // holder reads it from the ledger and the robot gets it. An emergency stop through it reaches the robot
-// the same way. When the holder is SIGKILLed, the robot reconnects to the other replica and gets every
-// accepted note it has not acknowledged, each once, and its latched stop.
+// the same way, and a supervisor watching one replica sees the events of the other. When the holder is
+// SIGKILLed, the robot reconnects to the other replica and gets every accepted note it has not acknowledged,
+// each once, and its latched stop.
 TEST(ServerKillTest, ReplicasSharingRedisDeliverNotesAndStopsWhereverTheRobotIs) {
   Env env;
   testing::RedisServer redis(PACE_REDIS_SERVER, env.dir);
@@ -298,8 +299,23 @@ TEST(ServerKillTest, ReplicasSharingRedisDeliverNotesAndStopsWhereverTheRobotIs)
   ASSERT_EQ(b.Start(), "");
 
   {
+    // A supervisor watching B sees the robot that connects to A.
+    auto watch_stub = Stub(port_b);
+    grpc::ClientContext wctx;
+    wctx.AddMetadata("authorization", "Bearer sup");
+    wctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+    auto watch = watch_stub->WatchFleet(&wctx, {});
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the watch is registered on B
     TestRobot r1(port_a, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
     ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+    v1::FleetEvent e;
+    bool seen = false;
+    while (!seen && watch->Read(&e)) {
+      seen = e.type() == v1::FLEET_EVENT_TYPE_CONNECTED && e.robot_id() == "r1";
+    }
+    EXPECT_TRUE(seen) << "a watcher of B never saw r1 connect to A";
+    wctx.TryCancel();
+    watch->Finish();
     ASSERT_TRUE(r1.Write(Observation(1, 2.5)));
     EXPECT_TRUE(WaitForRobot(port_b, "r1", [](const v1::RobotStatus& s) {
       return s.connected() && s.replica() == "A";

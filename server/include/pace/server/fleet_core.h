@@ -227,9 +227,10 @@ class FleetCore {
   // robots whose stream it holds; the ledger keeps the rest.
   // Takes what the store holds for a robot: each active note this core lacks, or holds at a lower
   // revision, and the stop when its revision is higher. Pushes the robot its list and the stop when they
-  // changed and it is attached here. Nothing for a robot this core does not know.
+  // changed and it is attached here (no events: the replica that made the change made them). Nothing for a
+  // robot this core does not know.
   FleetEffects Adopt(const std::string& robot_id, std::vector<TrackedNote> notes,
-                     const std::optional<EstopRecord>& estop, int64_t now);
+                     const std::optional<EstopRecord>& estop);
   // Makes a robot another replica holds known here (a no-op for one not configured under closed
   // membership), so that notes and stops can address it.
   void Learn(const std::string& robot_id);

@@ -168,6 +168,7 @@ class FleetHub {
   // subscription's waits for the store.
   bool shared() const { return !options_.replica_id.empty() && store_->shared(); }
   void OnReplicaMessage(const std::string& channel, const std::string& message);
+  void HandleReplicaMessage(const std::string& channel, const std::string& message);  // may throw
   // EmergencyStop on `targets` without the announcement to every replica that all_robots makes.
   StatusOr<EstopOutcome> EmergencyStopHere(bool engage, const std::string& reason,
                                            const std::vector<std::string>& targets);
@@ -187,6 +188,7 @@ class FleetHub {
   std::map<std::pair<std::string, std::string>, TrackedNote> pending_notes_;  // (id, robot): newest
   std::map<std::string, EstopRecord> pending_estops_;                         // robot: newest
   std::deque<AuditEntry> pending_audit_;
+  std::deque<FleetEvent> pending_events_;  // to relay to the other replicas (shared store), bounded likewise
   size_t dropped_audit_ = 0;
   bool writing_ = false;
   bool stop_writer_ = false;
