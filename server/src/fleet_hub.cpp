@@ -276,11 +276,11 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
   return out;
 }
 
-StatusOr<FleetEffects> FleetHub::Attach(const std::string& robot_id, std::shared_ptr<RobotLink> link,
-                                        int64_t now) {
-  StatusOr<FleetEffects> fx = core_.Attach(robot_id, std::move(link), now);
-  if (fx.ok() && shared()) MarkForSync({robot_id}, /*with_stops=*/true);
-  return fx;
+Status FleetHub::Attach(const std::string& robot_id, std::shared_ptr<RobotLink> link, int64_t now) {
+  PACE_ASSIGN_OR_RETURN(FleetEffects fx, core_.Attach(robot_id, std::move(link), now));
+  Run(std::move(fx));
+  if (shared()) MarkForSync({robot_id}, /*with_stops=*/true);
+  return Status::Ok();
 }
 
 FleetEffects FleetHub::Detach(const std::string& robot_id, const RobotLink* link, const std::string& why) {

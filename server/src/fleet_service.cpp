@@ -360,13 +360,13 @@ class ConnectReactor final : public grpc::ServerBidiReactor<v1::RobotMessage, v1
           return;
         }
         robot_id_ = id;
-        StatusOr<FleetEffects> fx = fleet_->hub->Attach(robot_id_, SelfRef(), UnixNowNs());
-        if (!fx.ok()) {
-          RequestFinish(proto::ToGrpcStatus(fx.status()));
+        // The welcome, latched stop and list are made inside Attach (OnDone never runs during this read).
+        const Status attached = fleet_->hub->Attach(robot_id_, SelfRef(), UnixNowNs());
+        if (!attached.ok()) {
+          RequestFinish(proto::ToGrpcStatus(attached));
           return;
         }
         attached_ = true;
-        fleet_->Run(*std::move(fx));
         spdlog::info("fleet: robot {} connected", robot_id_);
         return;
       }

@@ -380,5 +380,47 @@ TEST(ServerKillTest, ReplicasSharingRedisDeliverNotesAndStopsWhereverTheRobotIs)
   EXPECT_EQ(SendNote(port_b, "after-failover", &why), v1::DELIVERY_STATE_ACCEPTED) << why;
 }
 
+// Redis killed (SIGKILL) and restarted on its append-only file under two running replicas. While it is
+// down a note through B is REJECTED with the store's error (not stored, not accepted) and the robot on A
+// keeps its stream. After the restart both replicas reconnect by themselves (store commands, presence,
+// A's subscription with backoff): a note through B reaches the robot on A again, and the note accepted
+// before the kill is still in the robot's list, once.
+TEST(ServerKillTest, ReplicasCarryOnWhenRedisIsRestartedUnderThem) {
+  Env env;
+  testing::RedisServer redis(PACE_REDIS_SERVER, env.dir);
+  ASSERT_EQ(redis.Start(), "");
+  const int port_a = testing::FreeLoopbackPort(), port_b = testing::FreeLoopbackPort();
+  ASSERT_TRUE(port_a != 0 && port_b != 0 && port_a != port_b);
+  ServerProcess a(env, port_a, {"--fleet-redis", redis.address(), "--replica-id", "A"}, "a.log");
+  ServerProcess b(env, port_b, {"--fleet-redis", redis.address(), "--replica-id", "B"}, "b.log");
+  ASSERT_EQ(a.Start(), "");
+  ASSERT_EQ(b.Start(), "");
+  TestRobot r1(port_a, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
+  ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+  const auto held_by_a = [](const v1::RobotStatus& s) { return s.connected() && s.replica() == "A"; };
+  ASSERT_TRUE(WaitForRobot(port_b, "r1", held_by_a));
+  std::string why;
+  ASSERT_EQ(SendNote(port_b, "before", &why), v1::DELIVERY_STATE_ACCEPTED) << why;
+  ASSERT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) {
+    return m.has_instructions() && m.instructions().instructions_size() == 1;
+  }));
+
+  redis.Kill();
+  EXPECT_EQ(SendNote(port_b, "while-down", &why), v1::DELIVERY_STATE_REJECTED);
+  EXPECT_NE(why.find(redis.address()), std::string::npos) << why;
+  ASSERT_EQ(redis.Start(), "");  // the same port and data directory
+
+  EXPECT_TRUE(WaitForRobot(port_b, "r1", held_by_a)) << "A's presence never came back";
+  // A's subscription reconnects within its 2 s backoff; a note announced before that still arrives, as A
+  // rereads its robots from the ledger once subscribed again.
+  EXPECT_EQ(SendNote(port_b, "after", &why), v1::DELIVERY_STATE_ACCEPTED) << why;
+  EXPECT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) {
+    return m.has_instructions() && m.instructions().instructions_size() == 2;
+  })) << "the note sent after the restart never reached r1";
+  std::vector<std::string> ids = NewestListIds(r1);
+  std::sort(ids.begin(), ids.end());
+  EXPECT_EQ(ids, (std::vector<std::string>{"after", "before"}));
+}
+
 }  // namespace
 }  // namespace pace::server

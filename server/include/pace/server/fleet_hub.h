@@ -123,8 +123,9 @@ class FleetHub {
 
   // A robot stream attached or detached (the core's Attach / Detach, then, with replicas sharing a store,
   // the ledger: an attached robot is given what the store holds for it, a detached one's notes are left
-  // to the ledger and the next replica that holds it).
-  StatusOr<FleetEffects> Attach(const std::string& robot_id, std::shared_ptr<RobotLink> link, int64_t now);
+  // to the ledger and the next replica that holds it). Attach makes the effects itself, before the store
+  // is read, so the robot's first list cannot arrive after the one read from the store.
+  Status Attach(const std::string& robot_id, std::shared_ptr<RobotLink> link, int64_t now);
   FleetEffects Detach(const std::string& robot_id, const RobotLink* link, const std::string& why);
 
   // Robots of `ids` whose stream another replica holds now (not this one), with their presence. Empty
