@@ -114,8 +114,9 @@ void BM_GoalField(benchmark::State& state) {
 BENCHMARK(BM_GoalField)->ArgsProduct({{1, 2}, {1, 2}})->Unit(benchmark::kMillisecond);
 
 // The cost alone (cost_terms.h, CostPipeline::Score on one 1024 x 100 batch): range(0) = 0 for the geodesic
-// goal distance, 1 for the Euclidean one. The batch is noise round (1.5 m/s, 0) rolled out for the
-// f1tenth preset at 3 m/s (step averages, so the braking term runs), from the origin of the bench map.
+// goal distance, 1 for the Euclidean one; range(1) = cost.avoidable_after_steps (0 off, 20 the presets').
+// The batch is noise round (1.5 m/s, 0) rolled out for the f1tenth preset at 3 m/s (step averages, so the
+// braking term runs), from the origin of the bench map.
 void BM_CostPipeline(benchmark::State& state) {
   const int k = 1024, n = 100;
   const Costmap& map = BenchCostmap();
@@ -128,7 +129,8 @@ void BM_CostPipeline(benchmark::State& state) {
   ClampBatch(model, batch.previous, batch.dt, 0, k, batch.v, batch.steer);
   StepAverageBatch(model, batch.previous, batch.dt, batch.v, batch.steer, 0, k, batch.v_avg, batch.omega);
   RolloutBatch({}, batch.dt, batch.v_avg, batch.omega, 0, k, batch.x, batch.y, batch.theta);
-  const CostSettings settings;
+  CostSettings settings;
+  settings.avoidable_after_steps = static_cast<int>(state.range(1));
   CostContext ctx;
   ctx.map = &map;
   ctx.goals = MakeGoalGeometry({{8.0, 6.0}, std::nullopt}, settings);
@@ -141,7 +143,7 @@ void BM_CostPipeline(benchmark::State& state) {
     benchmark::DoNotOptimize(batch.cost.data());
   }
 }
-BENCHMARK(BM_CostPipeline)->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CostPipeline)->ArgsProduct({{0, 1}, {0, 20}})->Unit(benchmark::kMillisecond);
 
 void BM_NoiseSample(benchmark::State& state) {
   const int k = static_cast<int>(state.range(0)), n = static_cast<int>(state.range(1));
