@@ -48,6 +48,9 @@ std::vector<RobotPreset> MakePresets() {
     p.model.accel_max_mps2 = 3.0;
     p.model.decel_max_mps2 = 3.0;
     p.model.alpha_max_rps2 = 3.5;
+    // It stops within 1.5 m at 3 m/s and turns in place: knowing the map never slowed it (planner/README.md,
+    // "Collisions the robot can still avoid"), and the scan cost it an episode and a fleet-demo robot.
+    p.avoidable_after_steps = 0;
     p.source =
         "Nav2 MPPI controller defaults: vx -0.35..max, |wz| <= 1.9 rad/s, ax +-3 m/s^2, "
         "az 3.5 rad/s^2";

@@ -48,8 +48,9 @@ struct RobotPreset {
   // horizon (planner/README.md, "Stall recovery").
   int stall_free_horizon_steps = 10;
   // PlannerConfig::cost.avoidable_after_steps: a collision the robot can still brake out of after 2 s ends
-  // the rollout instead of paying the collision cost, for every robot with limits; 0 (off) for the ideal
-  // unicycle, which stops at once (planner/README.md, "Collisions the robot can still avoid").
+  // the rollout instead of paying the collision cost. 20 for the cars, whose known walls far ahead made
+  // them slower; 0 (off) for diff-drive and the ideal unicycle, which stop and turn in place
+  // (planner/README.md, "Collisions the robot can still avoid").
   int avoidable_after_steps = 20;
   std::string source;  // where the limits come from
 
