@@ -192,12 +192,23 @@ TEST(SqliteFleetStoreTest, APathThatCannotBeOpenedNamesTheSetting) {
   EXPECT_NE(store.status().message().find("fleet_db_path"), std::string::npos) << store.status().message();
 }
 
-TEST(RedisFleetStoreTest, NothingAcknowledgedIsLostWhenRedisIsKilledAndRestarted) {
+// A redis-server of the test's own in a temporary directory, and a store configuration for it.
+struct OwnRedis {
   TempDir dir;
-  testing::RedisServer redis(PACE_REDIS_SERVER, dir.path.string());
-  ASSERT_EQ(redis.Start(), "");
-  RedisStoreConfig c;
-  c.address = redis.address();
+  testing::RedisServer redis{PACE_REDIS_SERVER, dir.path.string()};
+  std::string Start() { return redis.Start(); }
+  RedisStoreConfig Config() const {
+    RedisStoreConfig c;
+    c.address = redis.address();
+    return c;
+  }
+};
+
+TEST(RedisFleetStoreTest, NothingAcknowledgedIsLostWhenRedisIsKilledAndRestarted) {
+  OwnRedis own;
+  ASSERT_EQ(own.Start(), "");
+  testing::RedisServer& redis = own.redis;
+  RedisStoreConfig c = own.Config();
   auto store = OpenRedisFleetStore(c);
   ASSERT_TRUE(store.ok()) << store.status().ToString();
   // 50 notes, each write acknowledged before the next; then SIGKILL (appendfsync everysec: a process crash
@@ -224,11 +235,10 @@ TEST(RedisFleetStoreTest, NothingAcknowledgedIsLostWhenRedisIsKilledAndRestarted
 // subscription comes back by itself, and on_subscribed runs again (twice in all), so the subscriber knows
 // to read the ledger for what it missed.
 TEST(RedisFleetStoreTest, SubscribersGetTheirChannelsAndResubscribeAfterARestart) {
-  TempDir dir;
-  testing::RedisServer redis(PACE_REDIS_SERVER, dir.path.string());
-  ASSERT_EQ(redis.Start(), "");
-  RedisStoreConfig c;
-  c.address = redis.address();
+  OwnRedis own;
+  ASSERT_EQ(own.Start(), "");
+  testing::RedisServer& redis = own.redis;
+  RedisStoreConfig c = own.Config();
   auto sub = OpenRedisFleetStore(c);
   auto pub = OpenRedisFleetStore(c);
   ASSERT_TRUE(sub.ok() && pub.ok());
@@ -272,11 +282,9 @@ TEST(RedisFleetStoreTest, SubscribersGetTheirChannelsAndResubscribeAfterARestart
 // Presence (fleet_store.h): written with an expiry, cleared only by the replica that holds it, read back
 // with its telemetry; robots without an entry are absent from the answer.
 TEST(RedisFleetStoreTest, PresenceExpiresAndIsClearedOnlyByItsHolder) {
-  TempDir dir;
-  testing::RedisServer redis(PACE_REDIS_SERVER, dir.path.string());
-  ASSERT_EQ(redis.Start(), "");
-  RedisStoreConfig c;
-  c.address = redis.address();
+  OwnRedis own;
+  ASSERT_EQ(own.Start(), "");
+  RedisStoreConfig c = own.Config();
   auto store = OpenRedisFleetStore(c);
   ASSERT_TRUE(store.ok()) << store.status().ToString();
   EXPECT_TRUE((*store)->shared());

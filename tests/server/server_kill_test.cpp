@@ -268,6 +268,27 @@ std::optional<v1::RobotStatus> StatusOn(int port, const std::string& robot) {
   return std::nullopt;
 }
 
+// Two replicas, A and B, of one fleet on a redis-server of their own (server/README.md, "Several replicas").
+struct TwoReplicas {
+  Env env;
+  testing::RedisServer redis{PACE_REDIS_SERVER, env.dir};
+  const int port_a = testing::FreeLoopbackPort(), port_b = testing::FreeLoopbackPort();
+  std::unique_ptr<ServerProcess> a, b;  // made once Redis has its port
+  // Empty when Redis and both replicas run, else why not.
+  std::string Start() {
+    if (port_a == 0 || port_b == 0 || port_a == port_b) return "no two free loopback ports";
+    if (std::string why = redis.Start(); !why.empty()) return why;
+    a = std::make_unique<ServerProcess>(
+        env, port_a, std::vector<std::string>{"--fleet-redis", redis.address(), "--replica-id", "A"},
+        "a.log");
+    b = std::make_unique<ServerProcess>(
+        env, port_b, std::vector<std::string>{"--fleet-redis", redis.address(), "--replica-id", "B"},
+        "b.log");
+    if (std::string why = a->Start(); !why.empty()) return why;
+    return b->Start();
+  }
+};
+
 // The ids of the robot's newest instruction list, with repeats.
 std::vector<std::string> NewestListIds(TestRobot& robot) {
   std::vector<std::string> ids;
@@ -288,15 +309,10 @@ std::vector<std::string> NewestListIds(TestRobot& robot) {
 // SIGKILLed, the robot reconnects to the other replica and gets every accepted note it has not acknowledged,
 // each once, and its latched stop.
 TEST(ServerKillTest, ReplicasSharingRedisDeliverNotesAndStopsWhereverTheRobotIs) {
-  Env env;
-  testing::RedisServer redis(PACE_REDIS_SERVER, env.dir);
-  ASSERT_EQ(redis.Start(), "");
-  const int port_a = testing::FreeLoopbackPort(), port_b = testing::FreeLoopbackPort();
-  ASSERT_TRUE(port_a != 0 && port_b != 0 && port_a != port_b);
-  ServerProcess a(env, port_a, {"--fleet-redis", redis.address(), "--replica-id", "A"}, "a.log");
-  ServerProcess b(env, port_b, {"--fleet-redis", redis.address(), "--replica-id", "B"}, "b.log");
-  ASSERT_EQ(a.Start(), "");
-  ASSERT_EQ(b.Start(), "");
+  TwoReplicas two;
+  ASSERT_EQ(two.Start(), "");
+  ServerProcess& a = *two.a;
+  const int port_a = two.port_a, port_b = two.port_b;
 
   {
     // A supervisor watching B sees the robot that connects to A.
@@ -386,15 +402,10 @@ TEST(ServerKillTest, ReplicasSharingRedisDeliverNotesAndStopsWhereverTheRobotIs)
 // A's subscription with backoff): a note through B reaches the robot on A again, and the note accepted
 // before the kill is still in the robot's list, once.
 TEST(ServerKillTest, ReplicasCarryOnWhenRedisIsRestartedUnderThem) {
-  Env env;
-  testing::RedisServer redis(PACE_REDIS_SERVER, env.dir);
-  ASSERT_EQ(redis.Start(), "");
-  const int port_a = testing::FreeLoopbackPort(), port_b = testing::FreeLoopbackPort();
-  ASSERT_TRUE(port_a != 0 && port_b != 0 && port_a != port_b);
-  ServerProcess a(env, port_a, {"--fleet-redis", redis.address(), "--replica-id", "A"}, "a.log");
-  ServerProcess b(env, port_b, {"--fleet-redis", redis.address(), "--replica-id", "B"}, "b.log");
-  ASSERT_EQ(a.Start(), "");
-  ASSERT_EQ(b.Start(), "");
+  TwoReplicas two;
+  ASSERT_EQ(two.Start(), "");
+  testing::RedisServer& redis = two.redis;
+  const int port_a = two.port_a, port_b = two.port_b;
   TestRobot r1(port_a, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
   ASSERT_TRUE(r1.WaitFor(IsWelcome()));
   const auto held_by_a = [](const v1::RobotStatus& s) { return s.connected() && s.replica() == "A"; };
