@@ -471,6 +471,19 @@ FleetEffects FleetCore::Adopt(const std::string& robot_id, std::vector<TrackedNo
   return fx;
 }
 
+FleetEffects FleetCore::Supersede(const std::string& robot_id, const std::string& why) {
+  FleetEffects fx;
+  std::lock_guard<std::mutex> lock(mu_);
+  Robot* r = FindLocked(robot_id);
+  if (r == nullptr || r->link == nullptr) return fx;
+  LinkCall c;
+  c.kind = LinkCall::Kind::kClose;
+  c.link = r->link;
+  c.close = Status(StatusCode::kAborted, why);
+  fx.calls.push_back(std::move(c));
+  return fx;
+}
+
 void FleetCore::Learn(const std::string& robot_id) {
   std::lock_guard<std::mutex> lock(mu_);
   if (FindLocked(robot_id) == nullptr && !options_.closed_membership) robots_[robot_id];

@@ -279,7 +279,13 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
 Status FleetHub::Attach(const std::string& robot_id, std::shared_ptr<RobotLink> link, int64_t now) {
   PACE_ASSIGN_OR_RETURN(FleetEffects fx, core_.Attach(robot_id, std::move(link), now));
   Run(std::move(fx));
-  if (shared()) MarkForSync({robot_id}, /*with_stops=*/true);
+  if (shared()) {
+    {
+      std::lock_guard<std::mutex> lock(sync_mu_);
+      attached_now_.insert(robot_id);
+    }
+    MarkForSync({robot_id}, /*with_stops=*/true);
+  }
   return Status::Ok();
 }
 
@@ -303,7 +309,8 @@ void FleetHub::HandleReplicaMessage(const std::string& channel, const std::strin
   // revision}: stops another replica set, pushed here to the robots this replica holds. "all" (on "fleet"),
   // sender, 1 or 0, reason: an emergency stop of every robot, set here on every robot this replica knows,
   // unless it sent it. "event" (on "events"), a JSON FleetEvent with its sender: for this replica's
-  // watchers, unless it sent it.
+  // watchers, unless it sent it. "close" (on this replica's channel), robot, replica: the robot has
+  // connected to that replica since; its stream here is closed.
   const size_t tab = message.find('\t');
   const std::string kind = message.substr(0, tab);
   const std::string body = tab == std::string::npos ? "" : message.substr(tab + 1);
@@ -315,6 +322,13 @@ void FleetHub::HandleReplicaMessage(const std::string& channel, const std::strin
       start = end + 1;
     }
     MarkForSync(robots, /*with_stops=*/false);
+    return;
+  }
+  if (kind == "close") {
+    const size_t second = body.find('\t');
+    const std::string robot = body.substr(0, second);
+    const std::string by = second == std::string::npos ? "another replica" : body.substr(second + 1);
+    Run(core_.Supersede(robot, "superseded by a newer connection on replica \"" + by + "\""));
     return;
   }
   if (kind == "stops") {
@@ -385,6 +399,8 @@ void FleetHub::SyncLoop() {
     to_sync_.clear();
     const bool with_stops = sync_stops_;
     sync_stops_ = false;
+    std::set<std::string> attached_now = std::move(attached_now_);
+    attached_now_.clear();
     lock.unlock();
     std::vector<std::string> here;
     for (const std::string& id : robots) {
@@ -392,6 +408,26 @@ void FleetHub::SyncLoop() {
       if (r && r->connected) here.push_back(id);
     }
     bool failed = false;
+    // The newest connection wins across replicas as within one: a replica still holding an older stream
+    // of a robot that has just attached here is told to close it.
+    std::vector<std::string> fresh;
+    for (const std::string& id : here) {
+      if (attached_now.count(id)) fresh.push_back(id);
+    }
+    if (!fresh.empty()) {
+      StatusOr<std::map<std::string, RobotPresence>> present = store_->LoadPresence(fresh);
+      if (present.ok()) {
+        for (const auto& [id, p] : *present) {
+          if (p.replica == options_.replica_id) continue;
+          const Status told =
+              store_->Publish("replica:" + p.replica, "close\t" + id + "\t" + options_.replica_id);
+          if (!told.ok())
+            spdlog::error("fleet: replica {} not told to close {}: {}", p.replica, id, told.ToString());
+        }
+      } else {
+        spdlog::error("fleet: cannot read robot presence: {}", present.status().ToString());
+      }
+    }
     if (!here.empty()) {
       StatusOr<std::map<std::string, EstopRecord>> stops = std::map<std::string, EstopRecord>{};
       if (with_stops) stops = store_->LoadEstops();

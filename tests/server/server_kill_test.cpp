@@ -396,6 +396,24 @@ TEST(ServerKillTest, ReplicasSharingRedisDeliverNotesAndStopsWhereverTheRobotIs)
   EXPECT_EQ(SendNote(port_b, "after-failover", &why), v1::DELIVERY_STATE_ACCEPTED) << why;
 }
 
+// The newest connection wins across replicas as within one: r1 connected to A connects again, to B (a
+// robot that moved on before its old stream was known dead). B tells A, and A ends the old stream
+// ABORTED, naming B.
+TEST(ServerKillTest, TheNewestConnectionWinsAcrossReplicas) {
+  TwoReplicas two;
+  ASSERT_EQ(two.Start(), "");
+  TestRobot old_stream(two.port_a, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
+  ASSERT_TRUE(old_stream.WaitFor(IsWelcome()));
+  ASSERT_TRUE(WaitForRobot(two.port_b, "r1", [](const v1::RobotStatus& s) { return s.replica() == "A"; }));
+  TestRobot new_stream(two.port_b, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
+  ASSERT_TRUE(new_stream.WaitFor(IsWelcome()));
+  const grpc::Status ended = old_stream.WaitEnd();
+  EXPECT_EQ(ended.error_code(), grpc::StatusCode::ABORTED) << ended.error_message();
+  EXPECT_NE(ended.error_message().find("replica \"B\""), std::string::npos) << ended.error_message();
+  EXPECT_TRUE(WaitForRobot(two.port_a, "r1", [](const v1::RobotStatus& s) { return s.replica() == "B"; }))
+      << "A never showed r1 held by B";
+}
+
 // Redis killed (SIGKILL) and restarted on its append-only file under two running replicas. While it is
 // down a note through B is REJECTED with the store's error (not stored, not accepted) and the robot on A
 // keeps its stream. After the restart both replicas reconnect by themselves (store commands, presence,

@@ -231,6 +231,9 @@ class FleetCore {
   // robot this core does not know.
   FleetEffects Adopt(const std::string& robot_id, std::vector<TrackedNote> notes,
                      const std::optional<EstopRecord>& estop);
+  // Closes the robot's stream here (ABORTED, `why`), when one is attached: a newer connection of the robot
+  // is held by another replica. The stream's end detaches it.
+  FleetEffects Supersede(const std::string& robot_id, const std::string& why);
   // Makes a robot another replica holds known here (a no-op for one not configured under closed
   // membership), so that notes and stops can address it.
   void Learn(const std::string& robot_id);
