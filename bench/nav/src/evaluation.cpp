@@ -306,7 +306,11 @@ nlohmann::json SettingsJson(const EvalConfig& c) {
       {"goal_metric", e.goal_metric == planner::GoalMetric::kGeodesic ? "geodesic" : "euclidean"}};
   // Only when set, so that runs from before the option still resume.
   if (e.collision_horizon_steps != 0) j["episode"]["collision_horizon_steps"] = e.collision_horizon_steps;
-  if (e.avoidable_after_steps >= 0) j["episode"]["avoidable_after_steps"] = e.avoidable_after_steps;
+  // The effective value, the preset's unless overridden: the car presets' default changed (0 -> 20), and a
+  // run made before must not resume with it. Left out when 0, as every run before the option was.
+  if (const int a = e.avoidable_after_steps >= 0 ? e.avoidable_after_steps : e.robot.avoidable_after_steps;
+      a != 0)
+    j["episode"]["avoidable_after_steps"] = a;
   if (e.stall_free_horizon_steps >= 0) j["episode"]["stall_free_horizon_steps"] = e.stall_free_horizon_steps;
   if (e.stall_free_rollouts >= 0) j["episode"]["stall_free_rollouts"] = e.stall_free_rollouts;
   if (e.reverse_max_mps >= 0.0) j["episode"]["reverse_max_mps"] = e.reverse_max_mps;
