@@ -104,6 +104,18 @@ spec:
     - {name: grpc, port: 50051, targetPort: grpc}
     - {name: metrics, port: 9464, targetPort: metrics}
 ---
+# Headless: one DNS record per ready pod, for clients that balance on their own (a gRPC channel to
+# dns:///pace-server-pods:50051 with the round_robin policy, or the robot client's list of servers).
+apiVersion: v1
+kind: Service
+metadata:
+  name: pace-server-pods
+spec:
+  clusterIP: None
+  selector: {app: pace-server}
+  ports:
+    - {name: grpc, port: 50051, targetPort: grpc}
+---
 # At most one replica down at a time for voluntary disruptions (node drains): its robots move to the others.
 apiVersion: policy/v1
 kind: PodDisruptionBudget
