@@ -2,6 +2,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -101,11 +102,22 @@ double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(
 
 int RunDeliveryLoad(const DeliveryLoadOptions& o) {
   Arrivals arrivals;
+  std::vector<std::string> targets;  // --target may list several replicas: robot i connects to i mod n
+  for (size_t start = 0; start <= o.target.size();) {
+    const size_t comma = std::min(o.target.find(',', start), o.target.size());
+    if (comma > start) targets.push_back(o.target.substr(start, comma - start));
+    start = comma + 1;
+  }
+  if (targets.empty()) {
+    std::fprintf(stderr, "pace-load: --target is empty\n");
+    return 2;
+  }
   std::vector<std::string> ids;
   std::vector<std::unique_ptr<Robot>> robots;
   for (int i = 0; i < o.robots; ++i) {
     ids.push_back("delivery-robot-" + std::to_string(i + 1));
-    robots.push_back(std::make_unique<Robot>(o.target, ids.back(), i, &arrivals));
+    robots.push_back(
+        std::make_unique<Robot>(targets[static_cast<size_t>(i) % targets.size()], ids.back(), i, &arrivals));
   }
   {
     std::unique_lock<std::mutex> lock(arrivals.mu);

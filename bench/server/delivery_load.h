@@ -15,7 +15,7 @@
 namespace pace::load {
 
 struct DeliveryLoadOptions {
-  std::string target;        // HOST:PORT the robots connect to
+  std::string target;        // HOST:PORT the robots connect to; a comma list spreads them, robot i on i mod n
   std::string send_through;  // HOST:PORT the supervisor calls
   int robots = 8;
   int notes = 200;

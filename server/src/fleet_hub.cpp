@@ -70,11 +70,13 @@ void FleetHub::Run(FleetEffects fx) {
   }
   if (shared() && !fx.events.empty()) {  // the other replicas' watchers see them too (WriterLoop)
     std::lock_guard<std::mutex> lock(write_mu_);
-    for (FleetEvent& e : fx.events) {
-      if (pending_events_.size() >= kMaxPendingAudit) pending_events_.pop_front();
-      pending_events_.push_back(std::move(e));
+    if (!stop_writer_) {  // after Shutdown nothing relays them (and Flush must not wait for them)
+      for (FleetEvent& e : fx.events) {
+        if (pending_events_.size() >= kMaxPendingAudit) pending_events_.pop_front();
+        pending_events_.push_back(std::move(e));
+      }
+      write_cv_.notify_one();
     }
-    write_cv_.notify_one();
   }
   for (LinkCall& c : fx.calls) {
     if (c.kind != LinkCall::Kind::kEmergencyStop && c.kind != LinkCall::Kind::kClose) Call(c);
