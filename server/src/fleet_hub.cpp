@@ -281,13 +281,7 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
 Status FleetHub::Attach(const std::string& robot_id, std::shared_ptr<RobotLink> link, int64_t now) {
   PACE_ASSIGN_OR_RETURN(FleetEffects fx, core_.Attach(robot_id, std::move(link), now));
   Run(std::move(fx));
-  if (shared()) {
-    {
-      std::lock_guard<std::mutex> lock(sync_mu_);
-      attached_now_.insert(robot_id);
-    }
-    MarkForSync({robot_id}, /*with_stops=*/true);
-  }
+  if (shared()) MarkForSync({robot_id}, /*with_stops=*/true);
   return Status::Ok();
 }
 
@@ -401,8 +395,6 @@ void FleetHub::SyncLoop() {
     to_sync_.clear();
     const bool with_stops = sync_stops_;
     sync_stops_ = false;
-    std::set<std::string> attached_now = std::move(attached_now_);
-    attached_now_.clear();
     lock.unlock();
     std::vector<std::string> here;
     for (const std::string& id : robots) {
@@ -410,26 +402,6 @@ void FleetHub::SyncLoop() {
       if (r && r->connected) here.push_back(id);
     }
     bool failed = false;
-    // The newest connection wins across replicas as within one: a replica still holding an older stream
-    // of a robot that has just attached here is told to close it.
-    std::vector<std::string> fresh;
-    for (const std::string& id : here) {
-      if (attached_now.count(id)) fresh.push_back(id);
-    }
-    if (!fresh.empty()) {
-      StatusOr<std::map<std::string, RobotPresence>> present = store_->LoadPresence(fresh);
-      if (present.ok()) {
-        for (const auto& [id, p] : *present) {
-          if (p.replica == options_.replica_id) continue;
-          const Status told =
-              store_->Publish("replica:" + p.replica, "close\t" + id + "\t" + options_.replica_id);
-          if (!told.ok())
-            spdlog::error("fleet: replica {} not told to close {}: {}", p.replica, id, told.ToString());
-        }
-      } else {
-        spdlog::error("fleet: cannot read robot presence: {}", present.status().ToString());
-      }
-    }
     if (!here.empty()) {
       StatusOr<std::map<std::string, EstopRecord>> stops = std::map<std::string, EstopRecord>{};
       if (with_stops) stops = store_->LoadEstops();
@@ -609,6 +581,28 @@ void FleetHub::PresenceLoop() {
         held.push_back(
             {r.robot_id, {options_.replica_id, r.last_seen_unix_ns, r.observed, r.pose, r.velocity}});
         now_held.insert(r.robot_id);
+      }
+    }
+    // The newest connection wins across replicas as within one: a robot that has attached here since the
+    // last period and whose entry still names another replica is held there by an older stream, which
+    // that replica is told to close. Read and written on this one thread, so the entry read is never this
+    // replica's own write.
+    std::vector<std::string> fresh;
+    for (const std::string& id : now_held) {
+      if (!published.count(id)) fresh.push_back(id);
+    }
+    if (!fresh.empty()) {
+      StatusOr<std::map<std::string, RobotPresence>> present = store_->LoadPresence(fresh);
+      if (present.ok()) {
+        for (const auto& [id, p] : *present) {
+          if (p.replica == options_.replica_id) continue;
+          const Status told =
+              store_->Publish("replica:" + p.replica, "close\t" + id + "\t" + options_.replica_id);
+          if (!told.ok())
+            spdlog::error("fleet: replica {} not told to close {}: {}", p.replica, id, told.ToString());
+        }
+      } else {
+        spdlog::error("fleet: cannot read robot presence: {}", present.status().ToString());
       }
     }
     if (Status s = store_->SavePresence(held, ttl_ms); !s.ok()) {

@@ -180,7 +180,6 @@ class FleetHub {
   std::condition_variable sync_cv_;
   std::set<std::string> to_sync_;
   bool sync_stops_ = false;
-  std::set<std::string> attached_now_;  // just attached here: an older stream on another replica is closed
   bool stop_sync_ = false;
   std::thread sync_;
 
