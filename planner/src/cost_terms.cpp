@@ -204,13 +204,21 @@ void FindArrival(const GoalSettings& s, const CostContext& ctx, Rollouts& b, int
 
 namespace {
 
+// MotionModel::StoppingDistance in float for the batch loops: the same formula, 0 with unlimited
+// deceleration.
+struct FloatStoppingDistance {
+  explicit FloatStoppingDistance(const MotionModel& m)
+      : slowest2(static_cast<float>(std::max(m.v_min_mps, 0.0) * std::max(m.v_min_mps, 0.0))),
+        inv_2b(m.decel_max_mps2 > 0.0 ? static_cast<float>(0.5 / m.decel_max_mps2) : 0.0f) {}
+  float operator()(float speed) const { return std::max(speed * speed - slowest2, 0.0f) * inv_2b; }
+  float slowest2, inv_2b;
+};
+
 // The latest step s in [first, tc) from which braking along rollout k's own path stops short of its lethal
 // step tc (ObstacleSettings::avoidable_after_steps), or -1. The path from p_s to p_tc is the sum of the
 // segments between consecutive states; the stop needs StoppingDistance(|v_s|) + margin of it.
 int BrakeOutStep(const Rollouts& b, int k, int tc, int first, double margin) {
-  const MotionModel& m = b.model;
-  const float slowest2 = static_cast<float>(std::max(m.v_min_mps, 0.0) * std::max(m.v_min_mps, 0.0));
-  const float inv_2b = m.decel_max_mps2 > 0.0 ? static_cast<float>(0.5 / m.decel_max_mps2) : 0.0f;
+  const FloatStoppingDistance stopping(b.model);
   const float stop_margin = static_cast<float>(margin);
   const bool has_avg = b.v_avg.size() != 0;
   // Backwards from the collision; the scan ends once the path is longer than any stop needs, a few steps.
@@ -220,7 +228,7 @@ int BrakeOutStep(const Rollouts& b, int k, int tc, int first, double margin) {
     path += std::sqrt(dx * dx + dy * dy);
     float speed = std::abs(b.v(k, s));
     if (has_avg) speed = std::max(speed, std::abs(b.v_avg(k, s)));
-    const float stop = std::max(speed * speed - slowest2, 0.0f) * inv_2b + stop_margin;
+    const float stop = stopping(speed) + stop_margin;
     if (stop <= path) return s;
   }
   return -1;
@@ -326,8 +334,7 @@ void BrakingTerm::Score(const CostContext& ctx, Rollouts& b, int k0, int k1) con
   const int steps = std::min(b.steps(), w.braking_horizon_steps);
   const Eigen::Index rows = b.x.rows();
   const float scale = static_cast<float>(w.braking_weight * b.dt);
-  const float slowest2 = static_cast<float>(std::max(model.v_min_mps, 0.0) * std::max(model.v_min_mps, 0.0));
-  const float inv_2b = static_cast<float>(0.5 / model.decel_max_mps2);
+  const FloatStoppingDistance stopping(model);
   const float margin = static_cast<float>(w.braking_margin_m);
   const int* arrival = ArrivalOrNull(ctx, b);
   const int* first_collision = b.first_collision.data();
@@ -344,7 +351,7 @@ void BrakingTerm::Score(const CostContext& ctx, Rollouts& b, int k0, int k1) con
       const float speed = std::abs(vc[k]);
       if (speed <= 1e-3f) continue;
       if (!map.KnownAt(xc[k], yc[k])) continue;  // already in unknown space: its cost is the unknown cost
-      const float d = std::max(speed * speed - slowest2, 0.0f) * inv_2b + margin;
+      const float d = stopping(speed) + margin;
       // The robot brakes along its current arc: the chord of length ~d points half the arc's turn ahead.
       const float turn = std::clamp(wc[k] / speed * d, -3.14159265f, 3.14159265f);
       const float dir = (vc[k] < 0.0f ? 3.14159265f : 0.0f) + tc[k] + 0.5f * turn;
