@@ -257,7 +257,6 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
   if (shared()) {
     // A robot held here keeps its note here. Any other is left to the ledger: the replica holding it
     // (told now) or the next one it connects to adopts it.
-    std::vector<std::string> resync;
     for (NoteResult& res : out.results) {
       if (res.state != NoteState::kAccepted) continue;
       if (!core_.ReleaseIfDetached(res.robot_id)) continue;
@@ -302,29 +301,26 @@ void FleetHub::OnReplicaMessage(const std::string& channel, const std::string& m
 void FleetHub::HandleReplicaMessage(const std::string& channel, const std::string& message) {
   // A kind, a tab, then its body. "sync" (on this replica's channel), tab-separated robot ids: read their
   // notes and stops from the store again. "stops" (on "fleet"), a JSON array of {robot, engaged, reason,
-  // revision}: stops another replica set, pushed here to the robots this replica holds. "all" (on "fleet"),
-  // sender, 1 or 0, reason: an emergency stop of every robot, set here on every robot this replica knows,
-  // unless it sent it. "event" (on "events"), a JSON FleetEvent with its sender: for this replica's
-  // watchers, unless it sent it. "close" (on this replica's channel), robot, replica: the robot has
-  // connected to that replica since; its stream here is closed.
+  // revision}: stops another replica set, pushed here to the robots this replica holds. "event" (on
+  // "events"), a JSON FleetEvent with its sender: for this replica's watchers, unless it sent it. "close" (on
+  // this replica's channel), robot, replica: the robot has connected to that replica since; its stream here
+  // is closed.
   const size_t tab = message.find('\t');
   const std::string kind = message.substr(0, tab);
   const std::string body = tab == std::string::npos ? "" : message.substr(tab + 1);
+  // The tab-separated fields of the body: robot ids ("sync"), or robot and new holder ("close").
+  std::vector<std::string> fields;
+  for (size_t start = 0; start < body.size();) {
+    const size_t end = std::min(body.find('\t', start), body.size());
+    if (end > start) fields.push_back(body.substr(start, end - start));
+    start = end + 1;
+  }
   if (kind == "sync") {
-    std::vector<std::string> robots;
-    for (size_t start = 0; start < body.size();) {
-      const size_t end = std::min(body.find('\t', start), body.size());
-      if (end > start) robots.push_back(body.substr(start, end - start));
-      start = end + 1;
-    }
-    MarkForSync(robots, /*with_stops=*/false);
+    MarkForSync(fields, /*with_stops=*/false);
     return;
   }
-  if (kind == "close") {
-    const size_t second = body.find('\t');
-    const std::string robot = body.substr(0, second);
-    const std::string by = second == std::string::npos ? "another replica" : body.substr(second + 1);
-    Run(core_.Supersede(robot, "superseded by a newer connection on replica \"" + by + "\""));
+  if (kind == "close" && fields.size() == 2) {
+    Run(core_.Supersede(fields[0], "superseded by a newer connection on replica \"" + fields[1] + "\""));
     return;
   }
   if (kind == "stops") {
@@ -359,18 +355,6 @@ void FleetHub::HandleReplicaMessage(const std::string& channel, const std::strin
       }
     }
     if (j.is_object()) return;
-  }
-  if (kind == "all") {
-    const size_t second = body.find('\t');
-    const size_t third = second == std::string::npos ? std::string::npos : body.find('\t', second + 1);
-    if (third != std::string::npos) {
-      if (body.compare(0, second, options_.replica_id) == 0) return;  // its own
-      const bool engage = body.compare(second + 1, third - second - 1, "1") == 0;
-      StatusOr<EstopOutcome> done =
-          EmergencyStopHere(engage, body.substr(third + 1), core_.Targets(true, {}));
-      if (done.ok() && !done->stored.ok()) spdlog::error("fleet: {}", done->stored.ToString());
-      return;
-    }
   }
   spdlog::warn("fleet: unknown replica message on {}: {}", channel, message.substr(0, 80));
 }
@@ -434,26 +418,11 @@ void FleetHub::SyncLoop() {
 
 StatusOr<EstopOutcome> FleetHub::EmergencyStop(bool engage, const std::string& reason, bool all_robots,
                                                const std::vector<std::string>& robot_ids) {
+  // With replicas, every robot that has had a presence is known here first, so all_robots stops the robots
+  // only other replicas have seen too (their holders get the records announced below).
   if (all_robots) LearnPresent();
   const std::vector<std::string> targets = core_.Targets(all_robots, robot_ids);
-  if (targets.empty() && !(all_robots && shared())) {
-    return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
-  }
-  StatusOr<EstopOutcome> out = EmergencyStopHere(engage, reason, targets);
-  if (out.ok() && all_robots && shared()) {
-    // Every replica stops every robot it knows, including those this one has never seen.
-    const Status told =
-        store_->Publish("fleet", "all\t" + options_.replica_id + "\t" + (engage ? "1" : "0") + "\t" + reason);
-    if (!told.ok()) {
-      spdlog::error("fleet: emergency stop of all robots not announced: {}", told.ToString());
-      if (out->announced.ok()) out->announced = told;
-    }
-  }
-  return out;
-}
-
-StatusOr<EstopOutcome> FleetHub::EmergencyStopHere(bool engage, const std::string& reason,
-                                                   const std::vector<std::string>& targets) {
+  if (targets.empty()) return InvalidArgumentError("no robots addressed (robot_ids or all_robots)");
   EstopOutcome out;
   const int64_t now = UnixNowNs();
   FleetEffects fx = core_.EmergencyStop(engage, reason, targets, now, &out.robot_ids);

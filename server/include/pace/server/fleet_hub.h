@@ -114,8 +114,8 @@ class FleetHub {
   // earlier note with the same id.
   StatusOr<NoteOutcome> Send(const NoteRequest& request);
   // INVALID_ARGUMENT when no robot is addressed. With replicas sharing a store, the stop of a robot
-  // another replica holds is recorded here and announced to that replica, which pushes it; all_robots is
-  // announced to every replica, each of which stops every robot it knows.
+  // another replica holds is recorded here and announced to that replica, which pushes it; all_robots
+  // covers every robot that has had a presence on the shared store (LearnPresent).
   StatusOr<EstopOutcome> EmergencyStop(bool engage, const std::string& reason, bool all_robots,
                                        const std::vector<std::string>& robot_ids);
 
@@ -170,9 +170,6 @@ class FleetHub {
   bool shared() const { return !options_.replica_id.empty() && store_->shared(); }
   void OnReplicaMessage(const std::string& channel, const std::string& message);
   void HandleReplicaMessage(const std::string& channel, const std::string& message);  // may throw
-  // EmergencyStop on `targets` without the announcement to every replica that all_robots makes.
-  StatusOr<EstopOutcome> EmergencyStopHere(bool engage, const std::string& reason,
-                                           const std::vector<std::string>& targets);
   // with_stops: read their latched stops too (a robot attaching, a resubscription), not only their notes.
   void MarkForSync(const std::vector<std::string>& robots, bool with_stops);
   void SyncLoop();
