@@ -1,0 +1,41 @@
+#!/usr/bin/env python3
+"""Two pace-eval-nav runs of the same episodes, side by side: per case and speed, the successes of each and
+the change in mean time to goal over the episodes both runs finish.
+
+Usage: bench/nav/compare_runs.py BEFORE/episodes.csv AFTER/episodes.csv
+
+An episode is (case, speed, link diameter, episode index); only those in both files count. "time" is the
+mean time_s of AFTER over the episodes that succeed in both, divided by BEFORE's mean over the same
+episodes, minus 1 (negative: AFTER is faster). Standard library only.
+"""
+import csv
+import sys
+
+
+def load(path):
+    with open(path, newline="") as f:
+        return {(r["case"], r["speed"], r["link_diameter"], r["episode"]): r for r in csv.DictReader(f)}
+
+
+def main():
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    before, after = load(sys.argv[1]), load(sys.argv[2])
+    shared = [k for k in after if k in before]
+    print("| case | speed m/s | episodes | successes before | successes after | collisions before | "
+          "collisions after | both finish | time after / before - 1 |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for case, speed in sorted({(k[0], k[1]) for k in shared}, key=lambda cs: (cs[0], float(cs[1]))):
+        keys = [k for k in shared if k[0] == case and k[1] == speed]
+        ok = lambda r: r["success"] == "1"
+        both = [k for k in keys if ok(before[k]) and ok(after[k])]
+        t_before = sum(float(before[k]["time_s"]) for k in both)
+        t_after = sum(float(after[k]["time_s"]) for k in both)
+        ratio = f"{100.0 * (t_after / t_before - 1.0):+.1f}%" if both else "-"
+        print(f"| ({case}) | {speed} | {len(keys)} | {sum(ok(before[k]) for k in keys)} | "
+              f"{sum(ok(after[k]) for k in keys)} | {sum(before[k]['collided'] == '1' for k in keys)} | "
+              f"{sum(after[k]['collided'] == '1' for k in keys)} | {len(both)} | {ratio} |")
+
+
+if __name__ == "__main__":
+    main()
