@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "load_common.h"
+#include "pace/core/text.h"
 #include "pace/core/version.h"
 #include "pace/v1/fleet.grpc.pb.h"
 
@@ -103,10 +104,8 @@ double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(
 int RunDeliveryLoad(const DeliveryLoadOptions& o) {
   Arrivals arrivals;
   std::vector<std::string> targets;  // --target may list several replicas: robot i connects to i mod n
-  for (size_t start = 0; start <= o.target.size();) {
-    const size_t comma = std::min(o.target.find(',', start), o.target.size());
-    if (comma > start) targets.push_back(o.target.substr(start, comma - start));
-    start = comma + 1;
+  for (std::string& t : SplitFields(o.target, ',')) {
+    if (!t.empty()) targets.push_back(std::move(t));
   }
   if (targets.empty()) {
     std::fprintf(stderr, "pace-load: --target is empty\n");

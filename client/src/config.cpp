@@ -2,20 +2,17 @@
 
 #include "pace/client/channel.h"
 #include "pace/core/config.h"
+#include "pace/core/text.h"
 
 namespace pace::client {
 
 std::vector<std::string> ClientConfig::servers() const {
-  std::vector<std::string> out;
-  size_t start = 0;
-  for (;;) {
-    const size_t comma = server.find(',', start);
-    std::string entry = server.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+  std::vector<std::string> out = SplitFields(server, ',');
+  for (std::string& entry : out) {
     const size_t b = entry.find_first_not_of(" \t"), e = entry.find_last_not_of(" \t");
-    out.push_back(b == std::string::npos ? "" : entry.substr(b, e - b + 1));
-    if (comma == std::string::npos) return out;
-    start = comma + 1;
+    entry = b == std::string::npos ? "" : entry.substr(b, e - b + 1);
   }
+  return out;
 }
 
 Status ClientConfig::Validate() const {

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "pace/core/clock.h"
+#include "pace/core/text.h"
 
 namespace pace::server {
 namespace {
@@ -310,10 +311,8 @@ void FleetHub::HandleReplicaMessage(const std::string& channel, const std::strin
   const std::string body = tab == std::string::npos ? "" : message.substr(tab + 1);
   // The tab-separated fields of the body: robot ids ("sync"), or robot and new holder ("close").
   std::vector<std::string> fields;
-  for (size_t start = 0; start < body.size();) {
-    const size_t end = std::min(body.find('\t', start), body.size());
-    if (end > start) fields.push_back(body.substr(start, end - start));
-    start = end + 1;
+  for (std::string& f : SplitFields(body, '\t')) {
+    if (!f.empty()) fields.push_back(std::move(f));
   }
   if (kind == "sync") {
     MarkForSync(fields, /*with_stops=*/false);

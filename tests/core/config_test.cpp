@@ -1,4 +1,5 @@
 #include "pace/core/config.h"
+#include "pace/core/text.h"
 
 #include <gtest/gtest.h>
 
@@ -74,4 +75,12 @@ TEST(ConfigTest, ReadSettingFile) {
 }
 
 }  // namespace
+// SplitFields by hand: every separator ends a field, so empty fields stay and "" is one empty field.
+TEST(TextTest, SplitFieldsKeepsEmptyFields) {
+  EXPECT_EQ(SplitFields("a:1,b:2", ','), (std::vector<std::string>{"a:1", "b:2"}));
+  EXPECT_EQ(SplitFields("a,,b,", ','), (std::vector<std::string>{"a", "", "b", ""}));
+  EXPECT_EQ(SplitFields("", ','), (std::vector<std::string>{""}));
+  EXPECT_EQ(SplitFields("sync\tr1", '\t'), (std::vector<std::string>{"sync", "r1"}));
+}
+
 }  // namespace pace
