@@ -93,6 +93,13 @@ int main(int argc, char** argv) {
                  "fastest reverse of the planner and the simulated robot, m/s (< 0: the preset's, down to "
                  "minus the top speed)")
       ->capture_default_str();
+  app.add_option("--noise-v", config.episode.noise_std_v,
+                 "planner sampling std of the speed, m/s (< 0: the robot preset's)")
+      ->capture_default_str();
+  app.add_option("--noise-steer", config.episode.noise_std_steer,
+                 "planner sampling std of the steering angle (cars, rad) or yaw rate (rad/s) (< 0: the robot "
+                 "preset's)")
+      ->capture_default_str();
   bool keep_far_faces_open = false;
   app.add_flag("--no-extend-observed", keep_far_faces_open,
                "with a Level-2, do not close the cells Level-1 left unknown next to an observed wall "

@@ -228,9 +228,14 @@ FleetEffects FleetCore::Observe(const std::string& robot_id, const RobotTelemetr
   r->odometry_m = t.odometry_m;
   bool push = false;
   for (Note& n : r->notes) {
-    // A reservation's distances start when it is accepted, so travel before that is not counted.
+    // A reservation reaches no one: it travels once committed, from its mark (the odometry at issue).
     if (!n.committed) continue;
-    push |= StepNote(&n.note, {NoteInput::Kind::kTravel, now, delta, ""}, &fx);
+    // A note with a mark travels from it: after a failover the mark is the previous holder's, and the
+    // robot's odometry since then is its travel. The mark is set before the step, so a stored note holds
+    // travelled_m and the odometry it corresponds to.
+    const double travel = n.note.odometry_mark_m ? std::max(0.0, t.odometry_m - *n.note.odometry_mark_m) : delta;
+    n.note.odometry_mark_m = t.odometry_m;
+    push |= StepNote(&n.note, {NoteInput::Kind::kTravel, now, travel, ""}, &fx);
   }
   if (push) PushLocked(*r, &fx);
   for (const Note& n : r->notes) {
@@ -380,6 +385,7 @@ std::vector<NoteResult> FleetCore::Reserve(const std::string& instruction_id,
     n.expires_unix_ns = now + ttl_ns;
     n.state = NoteState::kAccepted;
     n.revision = 1;
+    n.odometry_mark_m = r->odometry_m;  // its distances refer to where the robot is now
     r->notes.push_back(Note{n, /*committed=*/false});
     res.state = NoteState::kAccepted;
     res.reserved = std::move(n);

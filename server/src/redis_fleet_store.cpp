@@ -25,13 +25,14 @@ namespace {
 using Reply = std::unique_ptr<redisReply, void (*)(void*)>;
 
 // KEYS: note, active. ARGV: revision, state, issued, expires, travelled, issued_by, instructions,
-// instruction_id, robot_id, active (1/0). Applies the revision rule and keeps `active` in step.
+// instruction_id, robot_id, active (1/0), odometry mark ("" for none). Applies the revision rule and keeps
+// `active` in step.
 constexpr const char* kSaveNote = R"lua(
 local cur = redis.call('HGET', KEYS[1], 'revision')
 if cur and tonumber(cur) > tonumber(ARGV[1]) then return 0 end
 redis.call('HSET', KEYS[1], 'revision', ARGV[1], 'state', ARGV[2], 'issued_unix_ns', ARGV[3],
            'expires_unix_ns', ARGV[4], 'travelled_m', ARGV[5], 'issued_by', ARGV[6], 'instructions', ARGV[7],
-           'instruction_id', ARGV[8], 'robot_id', ARGV[9])
+           'instruction_id', ARGV[8], 'robot_id', ARGV[9], 'odometry_mark_m', ARGV[11])
 if ARGV[10] == '1' then redis.call('ZADD', KEYS[2], ARGV[3], KEYS[1]) else redis.call('ZREM', KEYS[2], KEYS[1]) end
 return 1
 )lua";
@@ -174,7 +175,7 @@ class RedisFleetStore final : public FleetStore {
                     std::to_string(static_cast<int>(n.state)), std::to_string(n.issued_unix_ns),
                     std::to_string(n.expires_unix_ns), Real(n.travelled_m), n.issued_by,
                     EncodeInstructions(n.instructions), n.instruction_id, n.robot_id,
-                    IsActive(n.state) ? "1" : "0"})
+                    IsActive(n.state) ? "1" : "0", n.odometry_mark_m ? Real(*n.odometry_mark_m) : ""})
         .status();
   }
 
@@ -303,6 +304,9 @@ class RedisFleetStore final : public FleetStore {
     n.travelled_m = std::strtod(Text(f, "travelled_m").c_str(), nullptr);
     n.state = static_cast<NoteState>(Int(f, "state"));
     n.revision = static_cast<uint64_t>(Int(f, "revision"));
+    if (const std::string mark = Text(f, "odometry_mark_m"); !mark.empty()) {
+      n.odometry_mark_m = std::strtod(mark.c_str(), nullptr);
+    }
     return n;
   }
 

@@ -2,7 +2,10 @@
 
 #include <sqlite3.h>
 
+#include <cstring>
 #include <mutex>
+#include <optional>
+#include <utility>
 
 #include "note_codec.h"
 
@@ -28,6 +31,13 @@ class Stmt {
   }
   void Int(int i, int64_t v) { sqlite3_bind_int64(s_, i, v); }
   void Real(int i, double v) { sqlite3_bind_double(s_, i, v); }
+  void OptionalReal(int i, const std::optional<double>& v) {
+    if (v) {
+      sqlite3_bind_double(s_, i, *v);
+    } else {
+      sqlite3_bind_null(s_, i);
+    }
+  }
   std::string ColText(int i) {
     const unsigned char* t = sqlite3_column_text(s_, i);
     return t ? std::string(reinterpret_cast<const char*>(t), static_cast<size_t>(sqlite3_column_bytes(s_, i)))
@@ -46,7 +56,7 @@ class Stmt {
 
 constexpr const char* kNoteColumns =
     "instruction_id, robot_id, issued_by, instructions, issued_unix_ns, expires_unix_ns, travelled_m, state,"
-    " revision";
+    " revision, odometry_mark_m";
 
 StatusOr<TrackedNote> ReadNote(Stmt& q) {
   TrackedNote n;
@@ -60,6 +70,7 @@ StatusOr<TrackedNote> ReadNote(Stmt& q) {
   n.travelled_m = sqlite3_column_double(q.get(), 6);
   n.state = static_cast<NoteState>(sqlite3_column_int(q.get(), 7));
   n.revision = static_cast<uint64_t>(sqlite3_column_int64(q.get(), 8));
+  if (sqlite3_column_type(q.get(), 9) != SQLITE_NULL) n.odometry_mark_m = sqlite3_column_double(q.get(), 9);
   return n;
 }
 
@@ -113,7 +124,8 @@ Status SqliteFleetStore::Init(int64_t max_bytes) {
       "CREATE TABLE IF NOT EXISTS notes (instruction_id TEXT NOT NULL, robot_id TEXT NOT NULL, issued_by "
       "TEXT,"
       " instructions BLOB NOT NULL, issued_unix_ns INTEGER, expires_unix_ns INTEGER, travelled_m REAL,"
-      " state INTEGER, revision INTEGER NOT NULL DEFAULT 0, PRIMARY KEY (instruction_id, robot_id));"
+      " state INTEGER, revision INTEGER NOT NULL DEFAULT 0, odometry_mark_m REAL,"
+      " PRIMARY KEY (instruction_id, robot_id));"
       "CREATE TABLE IF NOT EXISTS audit (seq INTEGER PRIMARY KEY AUTOINCREMENT, stamp_unix_ns INTEGER,"
       " actor TEXT, action TEXT, instruction_id TEXT, robot_id TEXT, outcome TEXT, detail TEXT);"
       "CREATE TABLE IF NOT EXISTS estop (robot_id TEXT PRIMARY KEY, engaged INTEGER, reason TEXT,"
@@ -127,13 +139,15 @@ Status SqliteFleetStore::Init(int64_t max_bytes) {
     if (page_size <= 0) return InternalError("cannot read the page size");
     PACE_RETURN_IF_ERROR(Exec("PRAGMA max_page_count = " + std::to_string(max_bytes / page_size) + ";"));
   }
-  // Databases from before revisions: add the column (existing rows get revision 0).
-  for (const char* table : {"notes", "estop"}) {
-    PACE_ASSIGN_OR_RETURN(bool has, HasColumn(table, "revision"));
-    if (!has) {
-      PACE_RETURN_IF_ERROR(
-          Exec(std::string("ALTER TABLE ") + table + " ADD COLUMN revision INTEGER NOT NULL DEFAULT 0;"));
-    }
+  // Databases from before revisions and odometry marks: add the columns (existing rows get revision 0 and
+  // no mark, so they age from the next observation, as before).
+  const std::pair<const char*, const char*> added[] = {{"notes", "revision INTEGER NOT NULL DEFAULT 0"},
+                                                       {"estop", "revision INTEGER NOT NULL DEFAULT 0"},
+                                                       {"notes", "odometry_mark_m REAL"}};
+  for (const auto& [table, column] : added) {
+    const std::string name(column, std::strchr(column, ' '));
+    PACE_ASSIGN_OR_RETURN(bool has, HasColumn(table, name));
+    if (!has) PACE_RETURN_IF_ERROR(Exec(std::string("ALTER TABLE ") + table + " ADD COLUMN " + column + ";"));
   }
   return Status::Ok();
 }
@@ -163,11 +177,12 @@ Status SqliteFleetStore::SaveNote(const TrackedNote& n) {
   // either order (fleet_store.h).
   Stmt q(db_,
          "INSERT INTO notes (instruction_id, robot_id, issued_by, instructions, issued_unix_ns,"
-         " expires_unix_ns, travelled_m, state, revision) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)"
+         " expires_unix_ns, travelled_m, state, revision, odometry_mark_m) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"
          " ON CONFLICT (instruction_id, robot_id) DO UPDATE SET issued_by = excluded.issued_by,"
          " instructions = excluded.instructions, issued_unix_ns = excluded.issued_unix_ns,"
          " expires_unix_ns = excluded.expires_unix_ns, travelled_m = excluded.travelled_m,"
-         " state = excluded.state, revision = excluded.revision WHERE excluded.revision >= notes.revision");
+         " state = excluded.state, revision = excluded.revision, odometry_mark_m = excluded.odometry_mark_m"
+         " WHERE excluded.revision >= notes.revision");
   if (!q.ok()) return SqlError(db_, "prepare");
   q.Text(1, n.instruction_id);
   q.Text(2, n.robot_id);
@@ -178,6 +193,7 @@ Status SqliteFleetStore::SaveNote(const TrackedNote& n) {
   q.Real(7, n.travelled_m);
   q.Int(8, static_cast<int>(n.state));
   q.Int(9, static_cast<int64_t>(n.revision));
+  q.OptionalReal(10, n.odometry_mark_m);
   if (sqlite3_step(q.get()) != SQLITE_DONE) return SqlError(db_, "save note");
   return Status::Ok();
 }

@@ -2,6 +2,7 @@
 //
 //   pace-render --world data/tiny/worlds/000003.json --at 0.4 --out scene.png
 //   pace-render --seed 7 --id 3 --at 0.4 --out scene.png          # generate the world instead
+//   pace-render --seed 900001 --link-diameter 6 --id 600006 --pose -5.7,-1.3,3.0   # pace-eval-nav's gen900001/6-6
 #include <cstdio>
 #include <sstream>
 #include <string>
@@ -34,6 +35,11 @@ int main(int argc, char** argv) {
   app.add_option("--ros-map", ros_yaml, "ROS map_server YAML to import instead");
   app.add_option("--seed", seed, "generate: master seed")->capture_default_str();
   app.add_option("--id", id, "generate: world id")->capture_default_str();
+  int link_diameter = 0;
+  app.add_option("--link-diameter", link_diameter,
+                 "generate: this link diameter only (0: the generator's range). pace-eval-nav's world "
+                 "genS/L-K is --seed S --link-diameter L --id L*100000+K")
+      ->capture_default_str();
   app.add_option("--at", at, "robot at this fraction of the path length")->capture_default_str();
   app.add_option("--pose", pose_text, "robot pose \"x,y,theta\" (overrides --at)");
   app.add_option("--augment", augment, "number of augmented subgoals to draw")->capture_default_str();
@@ -72,6 +78,7 @@ int main(int argc, char** argv) {
     }
     path = *std::move(p);
   } else {
+    if (link_diameter > 0) gen.min_link_diameter = gen.max_link_diameter = link_diameter;
     auto g = pace::sim::GenerateWorld(gen, seed, id);
     if (!g.ok()) {
       spdlog::error("{}", g.status().ToString());

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <condition_variable>
 #include <map>
 #include <memory>
@@ -376,6 +377,56 @@ TEST(FleetCoreTest, StopsOrderByTimeAndAdoptTakesOnlyWhatIsNewer) {
   FleetCore open({false, 8, 250.0}, {});
   open.Learn("x");
   EXPECT_TRUE(open.Find("x").has_value());
+}
+
+// A note taken over from the store (a failover, or a restart) ages by the robot's odometry since the mark
+// stored with its travel, however far the robot drove meanwhile. By hand: "left in 20 m" stored with 6 m
+// travelled at the robot's odometry 106 m; the robot, connected here for the first time, reports 110 m: it
+// drove 4 m since, so 20 - 6 - 4 = 10 m remain. Then 2 m more: 8 m. A note issued here starts at the odometry
+// of its issue: reserved at 112 m (after an observation at 112), observed at 115 m: 3 m travelled.
+TEST(FleetCoreTest, ATakenOverNoteAgesByTheOdometrySinceItsMark) {
+  Log log;
+  FleetCore core({true, 8, 250.0}, {"r1"});
+  auto link = std::make_shared<FakeLink>("r1", &log);
+  ASSERT_TRUE(core.Attach("r1", link, 0).ok());
+  TrackedNote n = Note("n1", 20.0);
+  n.travelled_m = 6.0;
+  n.odometry_mark_m = 106.0;
+  core.Adopt("r1", {n}, std::nullopt);
+  std::vector<Instruction> supervisor;
+  RobotTelemetry t;
+  t.odometry_m = 110.0;
+  core.Observe("r1", t, 1, &supervisor);
+  ASSERT_EQ(core.Find("r1")->instructions.size(), 1u);
+  EXPECT_DOUBLE_EQ(core.Find("r1")->instructions[0].remaining_m, 10.0);
+  t.odometry_m = 112.0;
+  core.Observe("r1", t, 2, &supervisor);
+  EXPECT_DOUBLE_EQ(core.Find("r1")->instructions[0].remaining_m, 8.0);
+
+  FleetEffects fx;
+  std::vector<NoteResult> res = core.Reserve("n2", {"r1"}, {Turn(Direction::kRight, 2, 9.0)}, 3, 1'000'000'000,
+                                             {}, "", &fx);
+  ASSERT_TRUE(res[0].reserved);
+  EXPECT_EQ(res[0].reserved->odometry_mark_m, 112.0) << "stored with the odometry of its issue";
+  core.Commit("n2", "r1", Status::Ok(), "", 4);
+  t.odometry_m = 115.0;
+  core.Observe("r1", t, 5, &supervisor);
+  ASSERT_EQ(core.Find("r1")->instructions.size(), 2u);
+  EXPECT_DOUBLE_EQ(core.Find("r1")->instructions[0].remaining_m, 5.0);  // 20 - 15
+  EXPECT_DOUBLE_EQ(core.Find("r1")->instructions[1].remaining_m, 6.0);  // 9 - 3
+
+  // A robot whose odometry restarted (it reports less than the mark) is credited with no travel, as within
+  // one connection.
+  TrackedNote again = Note("n3", 20.0);
+  again.travelled_m = 6.0;
+  again.odometry_mark_m = 500.0;
+  core.Adopt("r1", {again}, std::nullopt);
+  t.odometry_m = 116.0;
+  core.Observe("r1", t, 6, &supervisor);
+  const std::vector<ActiveInstruction> all = core.Find("r1")->instructions;
+  auto n3 = std::find_if(all.begin(), all.end(), [](const ActiveInstruction& a) { return a.instruction_id == "n3"; });
+  ASSERT_NE(n3, all.end());
+  EXPECT_DOUBLE_EQ(n3->remaining_m, 14.0);
 }
 
 // --- FleetHub: effects made in order, the store in the middle of SendInstruction, one failure policy.

@@ -95,12 +95,16 @@ TEST_P(FleetStoreContractTest, NotesRoundTripAndAnOlderRevisionNeverOverwritesAN
   EXPECT_EQ((*got)->state, NoteState::kAcknowledged);
   EXPECT_EQ((*got)->revision, 3u);
   EXPECT_DOUBLE_EQ((*got)->travelled_m, 2.5);
+  EXPECT_FALSE((*got)->odometry_mark_m.has_value()) << "no mark stored: none read back";
   ASSERT_EQ((*got)->instructions.size(), 1u);
   EXPECT_EQ((*got)->instructions[0].severity, 2);
   EXPECT_DOUBLE_EQ(*(*got)->instructions[0].distance_m, 7.0);
   // The same revision again replaces (a repeated write is harmless); a newer one wins.
-  ASSERT_TRUE((*store)->SaveNote(Note("n1", NoteState::kRetired, 4)).ok());
+  TrackedNote retired = Note("n1", NoteState::kRetired, 4);
+  retired.odometry_mark_m = 1234.5;
+  ASSERT_TRUE((*store)->SaveNote(retired).ok());
   EXPECT_EQ((*(*store)->LoadNote("n1", "r1"))->state, NoteState::kRetired);
+  EXPECT_EQ((*(*store)->LoadNote("n1", "r1"))->odometry_mark_m, 1234.5) << "the mark travels with the note";
   EXPECT_FALSE((*(*store)->LoadNote("n1", "r2")).has_value());  // per robot
 }
 
@@ -157,7 +161,7 @@ TEST_P(FleetStoreContractTest, ActiveNotesComeBackInIssueOrderAfterReopening) {
   EXPECT_TRUE((*store)->LoadActiveNotesOf("r")->empty());
 }
 
-TEST(SqliteFleetStoreTest, ADatabaseFromBeforeRevisionsIsUpgradedInPlace) {
+TEST(SqliteFleetStoreTest, ADatabaseFromBeforeRevisionsAndMarksIsUpgradedInPlace) {
   TempDir dir;
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(dir.db().c_str(), &db), SQLITE_OK);
@@ -182,6 +186,10 @@ TEST(SqliteFleetStoreTest, ADatabaseFromBeforeRevisionsIsUpgradedInPlace) {
   EXPECT_FALSE((*store)->LoadEstops()->at("r1").engaged);
   ASSERT_TRUE((*store)->SaveNote(Note("n1", NoteState::kAccepted, 1)).ok());
   EXPECT_EQ((*(*store)->LoadNote("n1", "r1"))->revision, 1u);
+  TrackedNote marked = Note("n2", NoteState::kAccepted, 1);
+  marked.odometry_mark_m = 8.0;
+  ASSERT_TRUE((*store)->SaveNote(marked).ok());
+  EXPECT_EQ((*(*store)->LoadNote("n2", "r1"))->odometry_mark_m, 8.0) << "the odometry column was added";
 }
 
 TEST(SqliteFleetStoreTest, APathThatCannotBeOpenedNamesTheSetting) {

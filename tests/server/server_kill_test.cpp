@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <chrono>
 #include <map>
@@ -301,13 +302,22 @@ std::vector<std::string> NewestListIds(TestRobot& robot) {
   return ids;
 }
 
+// Whether `m` is an instruction list of `count` notes, each with `remaining_m` to go.
+bool HasRemaining(const v1::FleetMessage& m, int count, double remaining_m) {
+  if (!m.has_instructions() || m.instructions().instructions_size() != count) return false;
+  for (const auto& i : m.instructions().instructions()) {
+    if (std::abs(i.remaining_distance_m() - remaining_m) > 1e-9) return false;
+  }
+  return true;
+}
+
 // Two replicas on one Redis (server/README.md, "Several replicas"). Each replica writes which robots it
 // holds about once a second (5 s expiry): ListRobots on either shows the robot connected and names the
 // holder. A note sent through the replica that does not hold the robot is stored there and announced; the
 // holder reads it from the ledger and the robot gets it. An emergency stop through it reaches the robot
 // the same way, and a supervisor watching one replica sees the events of the other. When the holder is
 // SIGKILLed, the robot reconnects to the other replica and gets every accepted note it has not acknowledged,
-// each once, and its latched stop.
+// each once, aged by the odometry it drove since the holder last stored them, and its latched stop.
 TEST(ServerKillTest, ReplicasSharingRedisDeliverNotesAndStopsWhereverTheRobotIs) {
   TwoReplicas two;
   ASSERT_EQ(two.Start(), "");
@@ -355,6 +365,11 @@ TEST(ServerKillTest, ReplicasSharingRedisDeliverNotesAndStopsWhereverTheRobotIs)
     EXPECT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) {
       return m.has_instructions() && m.instructions().instructions_size() == 2;
     }));
+    // Both notes say "left in 40 m" from odometry 2.5 m. At 34.5 m, 8 m remain: the bin changes to medium,
+    // so A stores the travel (32 m) with the odometry mark 34.5. At 36.5 m, 6 m remain: nothing stored.
+    ASSERT_TRUE(r1.Write(Observation(2, 34.5)));
+    EXPECT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) { return HasRemaining(m, 2, 8.0); }));
+    ASSERT_TRUE(r1.Write(Observation(3, 36.5)));
 
     auto stub = Stub(port_b);
     grpc::ClientContext ctx;
@@ -390,6 +405,11 @@ TEST(ServerKillTest, ReplicasSharingRedisDeliverNotesAndStopsWhereverTheRobotIs)
   std::vector<std::string> ids = NewestListIds(back);
   std::sort(ids.begin(), ids.end());
   EXPECT_EQ(ids, (std::vector<std::string>{"through-a", "through-b"})) << "each note once";
+  // Aged by the robot's odometry across the failover: 40 - 32 - (38.5 - 34.5) = 4 m remain (short), not
+  // the 8 m A last stored.
+  ASSERT_TRUE(back.Write(Observation(1, 38.5)));
+  EXPECT_TRUE(back.WaitFor([](const v1::FleetMessage& m) { return HasRemaining(m, 2, 4.0); }))
+      << "the notes did not age by the odometry driven since A stored them";
   EXPECT_TRUE(WaitForRobot(port_b, "r1",
                            [](const v1::RobotStatus& s) { return s.connected() && s.replica().empty(); }));
   std::string why;

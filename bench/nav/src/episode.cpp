@@ -42,11 +42,27 @@ Status EpisodeConfig::Validate() const {
   PACE_RETURN_IF_ERROR(CheckCount("episode.num_rollouts", num_rollouts, 2, 1 << 16));
   PACE_RETURN_IF_ERROR(CheckCount("episode.collision_horizon_steps", collision_horizon_steps, 0, 100000));
   PACE_RETURN_IF_ERROR(CheckCount("episode.avoidable_after_steps", avoidable_after_steps, -1, 100000));
+  if (noise_std_v >= 0.0) PACE_RETURN_IF_ERROR(CheckPositive("episode.noise_std_v", noise_std_v));
+  if (noise_std_steer >= 0.0) PACE_RETURN_IF_ERROR(CheckPositive("episode.noise_std_steer", noise_std_steer));
   PACE_RETURN_IF_ERROR(lidar.Validate().WithPrefix("episode.lidar"));
   PACE_RETURN_IF_ERROR(level2.Validate().WithPrefix("episode.level2"));
   PACE_RETURN_IF_ERROR(oracle.Validate().WithPrefix("episode.oracle"));
   PACE_RETURN_IF_ERROR(costmap.Validate("episode.costmap"));
   return Status::Ok();
+}
+
+double NearestOccupiedCentre(const OccupancyGrid& grid, double within_m) {
+  double best = within_m;
+  const std::optional<CellIndex> here = grid.CellOf(0.0, 0.0);
+  if (!here) return best;
+  const int reach = static_cast<int>(std::ceil(within_m / grid.resolution_m()));
+  for (int r = here->row - reach; r <= here->row + reach; ++r) {
+    for (int c = here->col - reach; c <= here->col + reach; ++c) {
+      if (!grid.InBounds(r, c) || grid.At(r, c) != kOccupied) continue;
+      best = std::min(best, grid.CellCenter(r, c).norm());
+    }
+  }
+  return best;
 }
 
 OccupancyGrid CarryGrid(const OccupancyGrid& grid, const Pose2D& from, const Pose2D& to) {
@@ -94,6 +110,8 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
   if (config.stall_free_rollouts >= 0) pc.stall_free_rollouts = config.stall_free_rollouts;
   if (config.reverse_max_mps >= 0.0)
     pc.model.v_min_mps = std::max(pc.model.v_min_mps, -config.reverse_max_mps);
+  if (config.noise_std_v >= 0.0) pc.noise.std_v = config.noise_std_v;
+  if (config.noise_std_steer >= 0.0) pc.noise.std_omega = config.noise_std_steer;
   pc.cost.braking_weight = config.braking_weight;
   StatusOr<std::unique_ptr<planner::LogMppiPlanner>> made = planner::LogMppiPlanner::Create(pc);
   if (!made.ok()) return made.status().WithPrefix("episode planner");
@@ -194,8 +212,9 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
           << "," << pose.theta << "," << robot.actual().v << "," << robot.actual().steer << ","
           << plan.control.v << "," << plan.control.steer << "," << oracle->g1_world.x() << ","
           << oracle->g1_world.y() << "," << g2w.x() << "," << g2w.y() << "," << plan.g2_used << ","
-          << plan.collision_free_rollouts << "," << plan.fallback_rollout << "," << plan.stall_recovery
-          << "\n";
+          << plan.collision_free_rollouts << "," << plan.fallback_rollout << "," << plan.stall_recovery << ","
+          << world.DistanceToBoundary(pose.position()) << "," << NearestOccupiedCentre(costmap->merged(), 2.0)
+          << "," << plan.trajectory_collision_step << "\n";
     }
 
     bool ended = false;
@@ -229,7 +248,7 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
     if (fresh) {
       out << "case,speed,link_diameter,episode,t_s,x,y,theta,v,steer,cmd_v,cmd_steer,g1_x,g1_y,g2_x,g2_y,g2_"
              "used,"
-             "free_rollouts,fallback,stall\n";
+             "free_rollouts,fallback,stall,wall_clearance_m,map_clearance_m,plan_collision_step\n";
     }
     out << trace.str();
     if (!out) return InternalError("episode: cannot write the trace " + config.trace_csv);

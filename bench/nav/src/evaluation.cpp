@@ -314,6 +314,8 @@ nlohmann::json SettingsJson(const EvalConfig& c) {
   if (e.stall_free_horizon_steps >= 0) j["episode"]["stall_free_horizon_steps"] = e.stall_free_horizon_steps;
   if (e.stall_free_rollouts >= 0) j["episode"]["stall_free_rollouts"] = e.stall_free_rollouts;
   if (e.reverse_max_mps >= 0.0) j["episode"]["reverse_max_mps"] = e.reverse_max_mps;
+  if (e.noise_std_v >= 0.0) j["episode"]["noise_std_v"] = e.noise_std_v;
+  if (e.noise_std_steer >= 0.0) j["episode"]["noise_std_steer"] = e.noise_std_steer;
   if (!e.costmap.extend_observed_obstacles) j["episode"]["extend_observed_obstacles"] = false;
   return j;
 }

@@ -22,6 +22,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,11 @@ struct TrackedNote {
   int64_t issued_unix_ns = 0;
   int64_t expires_unix_ns = 0;
   double travelled_m = 0.0;  // driven since issue
+  // The robot's reported odometry_m when travelled_m was last brought up to date; none until the core has
+  // seen the robot's odometry with the note accepted. Stored with travelled_m, so that a replica (or a
+  // restarted server) taking the note over adds the robot's travel since, however far it drove meanwhile
+  // (server/README.md, "Several replicas").
+  std::optional<double> odometry_mark_m;
   NoteState state = NoteState::kAccepted;
   // Bumped on every change the fleet core makes; a store keeps the highest revision it was given, so writes
   // made outside the registry lock may arrive in any order (pace/server/fleet_store.h).

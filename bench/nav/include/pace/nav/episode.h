@@ -98,6 +98,8 @@ struct EpisodeConfig {
   int stall_free_horizon_steps = -1;   // planner stall_free_horizon_steps (< 0: the planner's default)
   int stall_free_rollouts = -1;        // planner stall_free_rollouts (< 0: the planner's default; 0: off)
   double reverse_max_mps = -1.0;       // fastest reverse of planner and plant (< 0: the preset's, -v_max)
+  double noise_std_v = -1.0;           // planner sampling std of speed, m/s (< 0: the preset's)
+  double noise_std_steer = -1.0;       // planner sampling std of steering (rad) or yaw rate (< 0: preset's)
   double braking_weight = planner::CostWeights{}.braking_weight;  // planner cost.braking_weight (safe speed)
   bool record_trajectory = true;                                  // keep the poses (for the gallery)
   // When set, every control period of every episode appends one row to this CSV (pace-eval-nav --trace):
@@ -157,5 +159,9 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
 // `grid` (robot frame of `from`) resampled into the robot frame of `to` (both world poses): each cell of
 // the result takes the class of the source cell containing its centre, unknown outside the source.
 OccupancyGrid CarryGrid(const OccupancyGrid& grid, const Pose2D& from, const Pose2D& to);
+
+// Distance from the grid's origin (the robot) to the nearest occupied cell centre, m; `within_m` when none
+// lies within it. The trace's map_clearance_m: the planner keeps it above radius + lethal margin.
+double NearestOccupiedCentre(const OccupancyGrid& grid, double within_m);
 
 }  // namespace pace::nav
