@@ -340,7 +340,8 @@ std::vector<NoteResult> FleetCore::Reserve(const std::string& instruction_id,
                                            const std::vector<std::string>& targets,
                                            const std::vector<Instruction>& instructions, int64_t now,
                                            int64_t ttl_ns, const std::map<std::string, NoteState>& stored,
-                                           const std::string& what, FleetEffects* fx) {
+                                           const std::string& what, FleetEffects* fx,
+                                           const std::map<std::string, std::vector<std::string>>* ledger_active) {
   std::vector<NoteResult> out;
   std::lock_guard<std::mutex> lock(mu_);
   for (const std::string& robot_id : targets) {
@@ -366,7 +367,16 @@ std::vector<NoteResult> FleetCore::Reserve(const std::string& instruction_id,
       out.push_back(std::move(res));
       continue;
     }
-    const int active = static_cast<int>(r->notes.size());  // all active or reserved
+    int active = static_cast<int>(r->notes.size());  // all active or reserved
+    if (ledger_active != nullptr) {
+      if (auto in_ledger = ledger_active->find(robot_id); in_ledger != ledger_active->end()) {
+        for (const std::string& id : in_ledger->second) {
+          const bool here = std::any_of(r->notes.begin(), r->notes.end(),
+                                        [&](const Note& n) { return n.note.instruction_id == id; });
+          if (!here) ++active;
+        }
+      }
+    }
     if (active >= options_.max_active_notes_per_robot) {
       res.state = NoteState::kRejected;
       res.message = "robot already has " + std::to_string(active) +
@@ -475,6 +485,12 @@ FleetEffects FleetCore::Adopt(const std::string& robot_id, std::vector<TrackedNo
     PushLocked(*r, &fx);
   }
   return fx;
+}
+
+bool FleetCore::HoldsStream(const std::string& robot_id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = robots_.find(robot_id);
+  return it != robots_.end() && it->second.link != nullptr;
 }
 
 FleetEffects FleetCore::Supersede(const std::string& robot_id, const std::string& why) {

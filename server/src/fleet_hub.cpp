@@ -222,10 +222,30 @@ StatusOr<NoteOutcome> FleetHub::Send(const NoteRequest& req) {
     }
     reservable.push_back(robot);
   }
+  // With replicas, a robot whose stream is not here may have notes only the ledger knows (sent through
+  // other replicas): the pending limit counts them. A failed read is REJECTED like a failed lookup.
+  std::map<std::string, std::vector<std::string>> ledger_active;
+  if (shared()) {
+    for (auto it = reservable.begin(); it != reservable.end();) {
+      if (core_.HoldsStream(*it)) {
+        ++it;
+        continue;
+      }
+      StatusOr<std::vector<TrackedNote>> notes = store_->LoadActiveNotesOf(*it);
+      if (!notes.ok()) {
+        unreadable[*it] = notes.status();
+        it = reservable.erase(it);
+        continue;
+      }
+      std::vector<std::string>& ids = ledger_active[*it];
+      for (const TrackedNote& n : *notes) ids.push_back(n.instruction_id);
+      ++it;
+    }
+  }
   FleetEffects fx;
   std::vector<NoteResult> reserved =
       core_.Reserve(out.instruction_id, reservable, req.instructions, now,
-                    static_cast<int64_t>(req.ttl_s * 1e9), stored, req.what, &fx);
+                    static_cast<int64_t>(req.ttl_s * 1e9), stored, req.what, &fx, &ledger_active);
   for (const std::string& robot : targets) {  // the results in the order addressed
     auto bad = unreadable.find(robot);
     if (bad == unreadable.end()) {

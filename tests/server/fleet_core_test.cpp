@@ -379,6 +379,24 @@ TEST(FleetCoreTest, StopsOrderByTimeAndAdoptTakesOnlyWhatIsNewer) {
   EXPECT_TRUE(open.Find("x").has_value());
 }
 
+// With replicas, the pending limit counts the ledger's notes of the robot with the core's own, each id once.
+// Limit 2: the ledger holds "a" (sent elsewhere) and "b" (also here): 2 distinct, so "c" is REJECTED; with
+// only "b" in the ledger, "c" is the second and is reserved.
+TEST(FleetCoreTest, ThePendingLimitCountsTheLedgersNotesOnce) {
+  FleetCore core({true, 2, 250.0}, {"r1"});
+  FleetEffects fx;
+  ASSERT_TRUE(core.Reserve("b", {"r1"}, {Turn(Direction::kLeft, 3, 8.0)}, 1, 1000, {}, "", &fx)[0].reserved);
+  core.Commit("b", "r1", Status::Ok(), "", 2);
+  const std::map<std::string, std::vector<std::string>> both{{"r1", {"a", "b"}}};
+  std::vector<NoteResult> full = core.Reserve("c", {"r1"}, {Turn(Direction::kLeft, 3, 8.0)}, 3, 1000, {}, "",
+                                              &fx, &both);
+  EXPECT_EQ(full[0].state, NoteState::kRejected);
+  EXPECT_NE(full[0].message.find("2 pending"), std::string::npos) << full[0].message;
+  const std::map<std::string, std::vector<std::string>> mine{{"r1", {"b"}}};
+  EXPECT_TRUE(
+      core.Reserve("c", {"r1"}, {Turn(Direction::kLeft, 3, 8.0)}, 4, 1000, {}, "", &fx, &mine)[0].reserved);
+}
+
 // A note taken over from the store (a failover, or a restart) ages by the robot's odometry since the mark
 // stored with its travel, however far the robot drove meanwhile. By hand: "left in 20 m" stored with 6 m
 // travelled at the robot's odometry 106 m; the robot, connected here for the first time, reports 110 m: it

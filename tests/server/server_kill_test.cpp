@@ -54,10 +54,11 @@ class ServerProcess {
                                      env_.config.auth_file,
                                      "--fleet-db",
                                      env_.config.fleet_db_path,
-                                     "--max-active-notes",
-                                     "1000",
                                      "--threads",
                                      "1"};
+    if (std::find(extra_.begin(), extra_.end(), "--max-active-notes") == extra_.end()) {
+      args.insert(args.end(), {"--max-active-notes", "1000"});
+    }
     args.insert(args.end(), extra_.begin(), extra_.end());
     std::string why = process_.Start(args, env_.dir + "/" + log_, uid);
     if (!why.empty()) return why;
@@ -275,16 +276,16 @@ struct TwoReplicas {
   testing::RedisServer redis{PACE_REDIS_SERVER, env.dir};
   const int port_a = testing::FreeLoopbackPort(), port_b = testing::FreeLoopbackPort();
   std::unique_ptr<ServerProcess> a, b;  // made once Redis has its port
-  // Empty when Redis and both replicas run, else why not.
-  std::string Start() {
+  // Empty when Redis and both replicas run, else why not. `extra`: more flags for both.
+  std::string Start(const std::vector<std::string>& extra = {}) {
     if (port_a == 0 || port_b == 0 || port_a == port_b) return "no two free loopback ports";
     if (std::string why = redis.Start(); !why.empty()) return why;
-    a = std::make_unique<ServerProcess>(
-        env, port_a, std::vector<std::string>{"--fleet-redis", redis.address(), "--replica-id", "A"},
-        "a.log");
-    b = std::make_unique<ServerProcess>(
-        env, port_b, std::vector<std::string>{"--fleet-redis", redis.address(), "--replica-id", "B"},
-        "b.log");
+    std::vector<std::string> flags_a{"--fleet-redis", redis.address(), "--replica-id", "A"};
+    std::vector<std::string> flags_b{"--fleet-redis", redis.address(), "--replica-id", "B"};
+    flags_a.insert(flags_a.end(), extra.begin(), extra.end());
+    flags_b.insert(flags_b.end(), extra.begin(), extra.end());
+    a = std::make_unique<ServerProcess>(env, port_a, flags_a, "a.log");
+    b = std::make_unique<ServerProcess>(env, port_b, flags_b, "b.log");
     if (std::string why = a->Start(); !why.empty()) return why;
     return b->Start();
   }
@@ -432,6 +433,27 @@ TEST(ServerKillTest, TheNewestConnectionWinsAcrossReplicas) {
   EXPECT_NE(ended.error_message().find("replica \"B\""), std::string::npos) << ended.error_message();
   EXPECT_TRUE(WaitForRobot(two.port_a, "r1", [](const v1::RobotStatus& s) { return s.replica() == "B"; }))
       << "A never showed r1 held by B";
+}
+
+// The pending-note limit (here 2) counts a robot's notes wherever they were sent: r1 on A has one note sent
+// through A and one through B; a third is REJECTED through either replica. Without the ledger's count, B
+// would see only the one note it stored itself and accept the third.
+TEST(ServerKillTest, ThePendingLimitCountsNotesSentThroughEveryReplica) {
+  TwoReplicas two;
+  ASSERT_EQ(two.Start({"--max-active-notes", "2"}), "");
+  TestRobot r1(two.port_a, "r1", "t1", /*send_hello=*/true, /*own_connection=*/true);
+  ASSERT_TRUE(r1.WaitFor(IsWelcome()));
+  ASSERT_TRUE(WaitForRobot(two.port_b, "r1", [](const v1::RobotStatus& s) { return s.replica() == "A"; }));
+  std::string why;
+  ASSERT_EQ(SendNote(two.port_a, "one", &why), v1::DELIVERY_STATE_ACCEPTED) << why;
+  ASSERT_EQ(SendNote(two.port_b, "two", &why), v1::DELIVERY_STATE_ACCEPTED) << why;
+  ASSERT_TRUE(r1.WaitFor([](const v1::FleetMessage& m) {
+    return m.has_instructions() && m.instructions().instructions_size() == 2;
+  })) << "r1 never had both notes";
+  EXPECT_EQ(SendNote(two.port_b, "three", &why), v1::DELIVERY_STATE_REJECTED) << why;
+  EXPECT_NE(why.find("2 pending"), std::string::npos) << why;
+  EXPECT_EQ(SendNote(two.port_a, "three", &why), v1::DELIVERY_STATE_REJECTED) << why;
+  EXPECT_NE(why.find("2 pending"), std::string::npos) << why;
 }
 
 // Redis killed (SIGKILL) and restarted on its append-only file under two running replicas. While it is

@@ -205,11 +205,16 @@ class FleetCore {
   // SendInstruction in two halves around the store write. Reserve, per target: UNKNOWN_ROBOT, the state of
   // a note with this id the robot already has (`stored` holds those the store knows), REJECTED when the
   // robot has too many pending, else a reserved note that counts as pending but reaches no one until
-  // Commit. `fx` gets the audit rows of the refusals.
+  // Commit. `fx` gets the audit rows of the refusals. `ledger_active` (replicas sharing a store): per robot,
+  // the ids of its active notes in the shared ledger; the pending limit counts them with this core's own
+  // (each id once), so notes sent through other replicas count too.
   std::vector<NoteResult> Reserve(const std::string& instruction_id, const std::vector<std::string>& targets,
                                   const std::vector<Instruction>& instructions, int64_t now, int64_t ttl_ns,
                                   const std::map<std::string, NoteState>& stored, const std::string& what,
-                                  FleetEffects* fx);
+                                  FleetEffects* fx,
+                                  const std::map<std::string, std::vector<std::string>>* ledger_active = nullptr);
+  // Whether a stream of the robot is attached here.
+  bool HoldsStream(const std::string& robot_id) const;
   // After the store write: `stored` ok makes the note accepted (audit, push to the robot); an error drops
   // the reservation.
   FleetEffects Commit(const std::string& instruction_id, const std::string& robot_id, const Status& stored,
