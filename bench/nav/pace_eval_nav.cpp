@@ -37,92 +37,74 @@ int main(int argc, char** argv) {
   bool no_progress = false;
   CLI::App app{
       "pace-eval-nav: success rates of Level-1-only and forecast-assisted navigation (paper Table I)"};
+  // An option whose default --help shows.
+  const auto opt = [&app](const std::string& name, auto& value, const std::string& help) {
+    return app.add_option(name, value, help)->capture_default_str();
+  };
   app.add_option("--out", config.out_dir,
                  "output directory (episodes.csv, results.md, success.png, pace.png, gallery/)")
       ->required();
-  app.add_option("--cases", config.cases, "cases to run, letters of abcde")->capture_default_str();
-  app.add_option("--speeds", config.speeds, "maximum speeds, m/s")->delimiter(',')->capture_default_str();
-  app.add_option("--link-diameters", config.link_diameters, "link diameters")
-      ->delimiter(',')
-      ->capture_default_str();
-  app.add_option("--episodes", config.episodes, "episodes per link diameter and speed")
-      ->capture_default_str();
+  opt("--cases", config.cases, "cases to run, letters of abcde");
+  opt("--speeds", config.speeds, "maximum speeds, m/s")->delimiter(',');
+  opt("--link-diameters", config.link_diameters, "link diameters")->delimiter(',');
+  opt("--episodes", config.episodes, "episodes per link diameter and speed");
   app.add_option("--data", config.data_dir, "pace-datagen dataset (its test split); default: fresh worlds");
-  app.add_option("--world-seed", config.world_seed, "seed of fresh worlds (without --data)")
-      ->capture_default_str();
-  app.add_option("--worlds-per-ld", config.worlds_per_link_diameter, "fresh worlds per link diameter")
-      ->capture_default_str();
+  opt("--world-seed", config.world_seed, "seed of fresh worlds (without --data)");
+  opt("--worlds-per-ld", config.worlds_per_link_diameter, "fresh worlds per link diameter");
   app.add_option("--model", model_dir, "exported model directory, in-process forecasts (cases c-e)");
   app.add_option("--server", server, "HOST:PORT of a running pace-server, forecasts over gRPC (cases c-e)");
-  app.add_option("--forecast-batch", forecast_batch,
-                 "in-process: most queries per forward pass (1: bit-reproducible)")
-      ->capture_default_str();
-  app.add_option("--threads", config.threads, "parallel episodes (0: all cores)")->capture_default_str();
-  app.add_option("--seed", config.seed, "episode seed")->capture_default_str();
-  app.add_option("--level2-period", config.episode.level2_period_steps,
-                 "refresh Level-2 (ground truth or forecast) every N control periods")
-      ->capture_default_str();
-  app.add_option("--goal-tolerance", config.episode.goal_tolerance_m, "success radius, m")
-      ->capture_default_str();
-  app.add_option("--gallery", config.gallery_max, "failed episodes drawn at most")->capture_default_str();
+  opt("--forecast-batch", forecast_batch, "in-process: most queries per forward pass (1: bit-reproducible)");
+  opt("--threads", config.threads, "parallel episodes (0: all cores)");
+  opt("--seed", config.seed, "episode seed");
+  opt("--level2-period", config.episode.level2_period_steps,
+      "refresh Level-2 (ground truth or forecast) every N control periods");
+  opt("--goal-tolerance", config.episode.goal_tolerance_m, "success radius, m");
+  opt("--gallery", config.gallery_max, "failed episodes drawn at most");
   app.add_option("--world", config.world_file, "external world: pace.world JSON or ROS map_server YAML");
   app.add_option("--start", start, "start x,y for --world (metres, world frame)");
   app.add_option("--goal", goal, "goal x,y for --world");
   app.add_flag("--no-progress", no_progress, "no progress bar");
-  app.add_option("--lethal-margin", config.episode.lethal_margin_cells,
-                 "costmap lethal distance beyond the robot radius, in cells (< 0: the robot preset's)")
-      ->capture_default_str();
-  app.add_option(
-         "--collision-horizon", config.episode.collision_horizon_steps,
-         "planner steps within which a collision pays the full collision cost (0: all; planner/README.md)")
-      ->capture_default_str();
-  app.add_option("--avoidable-after", config.episode.avoidable_after_steps,
-                 "planner steps after which a collision the rollout can still brake out of along its path "
-                 "ends the rollout instead of paying the collision cost (0: off; < 0: the planner's default; "
-                 "planner/README.md)")
-      ->capture_default_str();
-  app.add_option("--stall-free-horizon", config.episode.stall_free_horizon_steps,
-                 "planner steps within which a rollout must stay collision-free to count towards stall "
-                 "recovery's free-rollout rule (0: whole horizon; < 0: the planner's default)")
-      ->capture_default_str();
-  app.add_option("--stall-free-rollouts", config.episode.stall_free_rollouts,
-                 "stall recovery's free-rollout rule: on below this many free rollouts (0: off; < 0: the "
-                 "planner's default)")
-      ->capture_default_str();
-  app.add_option("--reverse-max", config.episode.reverse_max_mps,
-                 "fastest reverse of the planner and the simulated robot, m/s (< 0: the preset's, down to "
-                 "minus the top speed)")
-      ->capture_default_str();
-  app.add_option("--noise-v", config.episode.noise_std_v,
-                 "planner sampling std of the speed, m/s (< 0: the robot preset's)")
-      ->capture_default_str();
-  app.add_option("--noise-steer", config.episode.noise_std_steer,
-                 "planner sampling std of the steering angle (cars, rad) or yaw rate (rad/s) (< 0: the robot "
-                 "preset's)")
-      ->capture_default_str();
+  opt("--lethal-margin", config.episode.lethal_margin_cells,
+      "costmap lethal distance beyond the robot radius, in cells (< 0: the robot preset's)");
+  opt("--collision-horizon", config.episode.collision_horizon_steps,
+      "planner steps within which a collision pays the full collision cost (0: all; planner/README.md)");
+  opt("--avoidable-after", config.episode.avoidable_after_steps,
+      "planner steps after which a collision the rollout can still brake out of along its path "
+      "ends the rollout instead of paying the collision cost (0: off; < 0: the planner's default; "
+      "planner/README.md)");
+  opt("--stall-free-horizon", config.episode.stall_free_horizon_steps,
+      "planner steps within which a rollout must stay collision-free to count towards stall "
+      "recovery's free-rollout rule (0: whole horizon; < 0: the planner's default)");
+  opt("--stall-free-rollouts", config.episode.stall_free_rollouts,
+      "stall recovery's free-rollout rule: on below this many free rollouts (0: off; < 0: the "
+      "planner's default)");
+  opt("--reverse-max", config.episode.reverse_max_mps,
+      "fastest reverse of the planner and the simulated robot, m/s (< 0: the preset's, down to "
+      "minus the top speed)");
+  opt("--noise-v", config.episode.noise_std_v,
+      "planner sampling std of the speed, m/s (< 0: the robot preset's)");
+  opt("--noise-steer", config.episode.noise_std_steer,
+      "planner sampling std of the steering angle (cars, rad) or yaw rate (rad/s) (< 0: the robot "
+      "preset's)");
+  opt("--goal-cost-factor", config.episode.goal_cost_factor,
+      "geodesic goal field: speed factor 1 + k * cell cost, so paths keep away from walls (< 0: the "
+      "planner's default; planner/goal_field.h)");
   bool keep_far_faces_open = false;
   app.add_flag("--no-extend-observed", keep_far_faces_open,
                "with a Level-2, do not close the cells Level-1 left unknown next to an observed wall "
                "(planner/costmap.h, extend_observed_obstacles)");
   app.add_option("--trace", config.episode.trace_csv,
                  "append one row per control period of every episode to this CSV (diagnosis; small runs)");
-  app.add_option("--horizon", config.episode.horizon_steps,
-                 "planner horizon in 0.1 s steps (0: the robot preset's)")
-      ->capture_default_str();
+  opt("--horizon", config.episode.horizon_steps, "planner horizon in 0.1 s steps (0: the robot preset's)");
   std::string robot = "f1tenth";
-  app.add_option("--robot", robot,
-                 "robot preset: " + pace::planner::RobotPresetNames() + " (planner/presets.h)")
-      ->capture_default_str();
-  app.add_option("--actuation-delay", config.episode.actuation_delay_s,
-                 "command delay of the simulated robot, s (0: the preset's)")
-      ->capture_default_str();
-  app.add_option("--braking-weight", config.episode.braking_weight,
-                 "planner braking (safe-speed) weight, 0 disables (planner/README.md, \"Safe speed\")")
-      ->capture_default_str();
+  opt("--robot", robot, "robot preset: " + pace::planner::RobotPresetNames() + " (planner/presets.h)");
+  opt("--actuation-delay", config.episode.actuation_delay_s,
+      "command delay of the simulated robot, s (0: the preset's)");
+  opt("--braking-weight", config.episode.braking_weight,
+      "planner braking (safe-speed) weight, 0 disables (planner/README.md, \"Safe speed\")");
   std::string goal_metric = "geodesic";
-  app.add_option("--goal-metric", goal_metric, "planner goal distance: geodesic or euclidean")
-      ->check(CLI::IsMember({"geodesic", "euclidean"}))
-      ->capture_default_str();
+  opt("--goal-metric", goal_metric, "planner goal distance: geodesic or euclidean")
+      ->check(CLI::IsMember({"geodesic", "euclidean"}));
   CLI11_PARSE(app, argc, argv);
   {
     auto preset = pace::planner::FindRobotPreset(robot);

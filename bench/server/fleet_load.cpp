@@ -14,6 +14,7 @@
 #include "load_common.h"
 #include "pace/core/clock.h"
 #include "pace/core/config.h"
+#include "pace/core/text.h"
 #include "pace/core/version.h"
 #include "pace/proto/convert.h"
 #include "pace/v1/fleet.grpc.pb.h"
@@ -66,11 +67,11 @@ bool PickRobots(const FleetLoadOptions& o, std::vector<Robot>& robots) {
   return true;
 }
 
-void DriveRobot(const FleetLoadOptions& o, int index, Clock::time_point start, Clock::time_point stop,
-                Robot& robot) {
+void DriveRobot(const FleetLoadOptions& o, const std::string& target, int index, Clock::time_point start,
+                Clock::time_point stop, Robot& robot) {
   grpc::ChannelArguments args;
   args.SetInt("pace.load.robot", index);  // a distinct argument: each robot gets its own connection
-  auto channel = grpc::CreateCustomChannel(o.target, grpc::InsecureChannelCredentials(), args);
+  auto channel = grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
   auto stub = v1::Fleet::NewStub(channel);
   grpc::ClientContext ctx;
   if (!robot.token.empty()) ctx.AddMetadata("authorization", "Bearer " + robot.token);
@@ -169,6 +170,14 @@ void DriveRobot(const FleetLoadOptions& o, int index, Clock::time_point start, C
 }  // namespace
 
 int RunFleetLoad(const FleetLoadOptions& o) {
+  std::vector<std::string> targets;
+  for (std::string& t : SplitFields(o.target, ',')) {
+    if (!t.empty()) targets.push_back(std::move(t));
+  }
+  if (targets.empty()) {
+    std::fprintf(stderr, "pace-load: --target is empty\n");
+    return 2;
+  }
   std::vector<Robot> robots;
   if (!PickRobots(o, robots)) return 2;
   const auto start = Clock::now() + std::chrono::milliseconds(200);
@@ -176,7 +185,9 @@ int RunFleetLoad(const FleetLoadOptions& o) {
       start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.seconds));
   std::vector<std::thread> threads;
   for (int i = 0; i < o.robots; ++i) {
-    threads.emplace_back([&, i] { DriveRobot(o, i, start, stop, robots[i]); });
+    threads.emplace_back([&, i] {
+      DriveRobot(o, targets[static_cast<size_t>(i) % targets.size()], i, start, stop, robots[i]);
+    });
   }
   for (auto& t : threads) t.join();
 

@@ -13,7 +13,7 @@
 namespace pace::load {
 
 struct FleetLoadOptions {
-  std::string target;  // HOST:PORT
+  std::string target;  // HOST:PORT, or several separated by commas (replicas): robot i connects to i mod n
   int robots = 8;
   double rate_hz = 5.0;  // observations per second per robot
   double seconds = 10.0;

@@ -14,28 +14,12 @@ robots="${3:-64}"
 notes="${4:-200}"
 stops="${5:-20}"
 bin="$build/bin"
-dir=$(mktemp -d)
-base=$((20000 + RANDOM % 20000))
-redis_port=$base port_a=$((base + 1)) port_b=$((base + 2))
-pids=()
-trap 'kill "${pids[@]}" 2>/dev/null || true; rm -rf "$dir"' EXIT
-
-redis-server --port "$redis_port" --bind 127.0.0.1 --dir "$dir" --appendonly yes --appendfsync everysec \
-    --save "" --logfile "$dir/redis.log" &
-pids+=($!)
-for _ in $(seq 1 100); do redis-cli -p "$redis_port" ping >/dev/null 2>&1 && break; sleep 0.1; done
-
-start_replica() {  # $1 = name, $2 = port
-  "$bin/pace-server" --listen "127.0.0.1:$2" --metrics-listen "" --model "$model" \
-      --fleet-redis "127.0.0.1:$redis_port" --replica-id "$1" >"$dir/$1.log" 2>&1 &
-  pids+=($!)
-}
+# shellcheck source=replicas_common.sh
+source bench/server/replicas_common.sh
+port_a=$((base + 1)) port_b=$((base + 2))
 start_replica A "$port_a"
 start_replica B "$port_b"
-for name in A B; do
-  for _ in $(seq 1 1200); do grep -q "ready" "$dir/$name.log" && break; sleep 0.1; done
-  grep -q "ready" "$dir/$name.log" || { echo "replica $name did not become ready" >&2; cat "$dir/$name.log" >&2; exit 1; }
-done
+wait_ready A B
 
 echo "== one replica: robots on B, supervisor on B =="
 "$bin/pace-load" --target "127.0.0.1:$port_b" --send-through "127.0.0.1:$port_b" --robots "$robots" \

@@ -233,7 +233,8 @@ FleetEffects FleetCore::Observe(const std::string& robot_id, const RobotTelemetr
     // A note with a mark travels from it: after a failover the mark is the previous holder's, and the
     // robot's odometry since then is its travel. The mark is set before the step, so a stored note holds
     // travelled_m and the odometry it corresponds to.
-    const double travel = n.note.odometry_mark_m ? std::max(0.0, t.odometry_m - *n.note.odometry_mark_m) : delta;
+    const double travel =
+        n.note.odometry_mark_m ? std::max(0.0, t.odometry_m - *n.note.odometry_mark_m) : delta;
     n.note.odometry_mark_m = t.odometry_m;
     push |= StepNote(&n.note, {NoteInput::Kind::kTravel, now, travel, ""}, &fx);
   }
@@ -336,12 +337,11 @@ std::vector<std::string> FleetCore::Targets(bool all, const std::vector<std::str
   return out;
 }
 
-std::vector<NoteResult> FleetCore::Reserve(const std::string& instruction_id,
-                                           const std::vector<std::string>& targets,
-                                           const std::vector<Instruction>& instructions, int64_t now,
-                                           int64_t ttl_ns, const std::map<std::string, NoteState>& stored,
-                                           const std::string& what, FleetEffects* fx,
-                                           const std::map<std::string, std::vector<std::string>>* ledger_active) {
+std::vector<NoteResult> FleetCore::Reserve(
+    const std::string& instruction_id, const std::vector<std::string>& targets,
+    const std::vector<Instruction>& instructions, int64_t now, int64_t ttl_ns,
+    const std::map<std::string, NoteState>& stored, const std::string& what, FleetEffects* fx,
+    const std::map<std::string, std::vector<std::string>>* ledger_active) {
   std::vector<NoteResult> out;
   std::lock_guard<std::mutex> lock(mu_);
   for (const std::string& robot_id : targets) {

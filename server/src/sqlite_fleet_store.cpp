@@ -175,14 +175,15 @@ Status SqliteFleetStore::SaveNote(const TrackedNote& n) {
   std::lock_guard<std::mutex> lock(mu_);
   // Kept only when not older than the stored row: writes made outside the registry lock may arrive in
   // either order (fleet_store.h).
-  Stmt q(db_,
-         "INSERT INTO notes (instruction_id, robot_id, issued_by, instructions, issued_unix_ns,"
-         " expires_unix_ns, travelled_m, state, revision, odometry_mark_m) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"
-         " ON CONFLICT (instruction_id, robot_id) DO UPDATE SET issued_by = excluded.issued_by,"
-         " instructions = excluded.instructions, issued_unix_ns = excluded.issued_unix_ns,"
-         " expires_unix_ns = excluded.expires_unix_ns, travelled_m = excluded.travelled_m,"
-         " state = excluded.state, revision = excluded.revision, odometry_mark_m = excluded.odometry_mark_m"
-         " WHERE excluded.revision >= notes.revision");
+  Stmt q(
+      db_,
+      "INSERT INTO notes (instruction_id, robot_id, issued_by, instructions, issued_unix_ns,"
+      " expires_unix_ns, travelled_m, state, revision, odometry_mark_m) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"
+      " ON CONFLICT (instruction_id, robot_id) DO UPDATE SET issued_by = excluded.issued_by,"
+      " instructions = excluded.instructions, issued_unix_ns = excluded.issued_unix_ns,"
+      " expires_unix_ns = excluded.expires_unix_ns, travelled_m = excluded.travelled_m,"
+      " state = excluded.state, revision = excluded.revision, odometry_mark_m = excluded.odometry_mark_m"
+      " WHERE excluded.revision >= notes.revision");
   if (!q.ok()) return SqlError(db_, "prepare");
   q.Text(1, n.instruction_id);
   q.Text(2, n.robot_id);

@@ -2,7 +2,8 @@
 //
 //   pace-render --world data/tiny/worlds/000003.json --at 0.4 --out scene.png
 //   pace-render --seed 7 --id 3 --at 0.4 --out scene.png          # generate the world instead
-//   pace-render --seed 900001 --link-diameter 6 --id 600006 --pose -5.7,-1.3,3.0   # pace-eval-nav's gen900001/6-6
+//   pace-render --seed 900001 --link-diameter 6 --id 600006 --pose -5.7,-1.3,3.0   # pace-eval-nav's
+//   gen900001/6-6
 #include <cstdio>
 #include <sstream>
 #include <string>

@@ -388,8 +388,8 @@ TEST(FleetCoreTest, ThePendingLimitCountsTheLedgersNotesOnce) {
   ASSERT_TRUE(core.Reserve("b", {"r1"}, {Turn(Direction::kLeft, 3, 8.0)}, 1, 1000, {}, "", &fx)[0].reserved);
   core.Commit("b", "r1", Status::Ok(), "", 2);
   const std::map<std::string, std::vector<std::string>> both{{"r1", {"a", "b"}}};
-  std::vector<NoteResult> full = core.Reserve("c", {"r1"}, {Turn(Direction::kLeft, 3, 8.0)}, 3, 1000, {}, "",
-                                              &fx, &both);
+  std::vector<NoteResult> full =
+      core.Reserve("c", {"r1"}, {Turn(Direction::kLeft, 3, 8.0)}, 3, 1000, {}, "", &fx, &both);
   EXPECT_EQ(full[0].state, NoteState::kRejected);
   EXPECT_NE(full[0].message.find("2 pending"), std::string::npos) << full[0].message;
   const std::map<std::string, std::vector<std::string>> mine{{"r1", {"b"}}};
@@ -422,8 +422,8 @@ TEST(FleetCoreTest, ATakenOverNoteAgesByTheOdometrySinceItsMark) {
   EXPECT_DOUBLE_EQ(core.Find("r1")->instructions[0].remaining_m, 8.0);
 
   FleetEffects fx;
-  std::vector<NoteResult> res = core.Reserve("n2", {"r1"}, {Turn(Direction::kRight, 2, 9.0)}, 3, 1'000'000'000,
-                                             {}, "", &fx);
+  std::vector<NoteResult> res =
+      core.Reserve("n2", {"r1"}, {Turn(Direction::kRight, 2, 9.0)}, 3, 1'000'000'000, {}, "", &fx);
   ASSERT_TRUE(res[0].reserved);
   EXPECT_EQ(res[0].reserved->odometry_mark_m, 112.0) << "stored with the odometry of its issue";
   core.Commit("n2", "r1", Status::Ok(), "", 4);
@@ -442,7 +442,8 @@ TEST(FleetCoreTest, ATakenOverNoteAgesByTheOdometrySinceItsMark) {
   t.odometry_m = 116.0;
   core.Observe("r1", t, 6, &supervisor);
   const std::vector<ActiveInstruction> all = core.Find("r1")->instructions;
-  auto n3 = std::find_if(all.begin(), all.end(), [](const ActiveInstruction& a) { return a.instruction_id == "n3"; });
+  auto n3 = std::find_if(all.begin(), all.end(),
+                         [](const ActiveInstruction& a) { return a.instruction_id == "n3"; });
   ASSERT_NE(n3, all.end());
   EXPECT_DOUBLE_EQ(n3->remaining_m, 14.0);
 }

@@ -112,6 +112,7 @@ StatusOr<EpisodeResult> RunEpisode(const EpisodeSpec& spec, const EpisodeConfig&
     pc.model.v_min_mps = std::max(pc.model.v_min_mps, -config.reverse_max_mps);
   if (config.noise_std_v >= 0.0) pc.noise.std_v = config.noise_std_v;
   if (config.noise_std_steer >= 0.0) pc.noise.std_omega = config.noise_std_steer;
+  if (config.goal_cost_factor >= 0.0) pc.goal_field.cost_factor = config.goal_cost_factor;
   pc.cost.braking_weight = config.braking_weight;
   StatusOr<std::unique_ptr<planner::LogMppiPlanner>> made = planner::LogMppiPlanner::Create(pc);
   if (!made.ok()) return made.status().WithPrefix("episode planner");

@@ -208,11 +208,11 @@ class FleetCore {
   // Commit. `fx` gets the audit rows of the refusals. `ledger_active` (replicas sharing a store): per robot,
   // the ids of its active notes in the shared ledger; the pending limit counts them with this core's own
   // (each id once), so notes sent through other replicas count too.
-  std::vector<NoteResult> Reserve(const std::string& instruction_id, const std::vector<std::string>& targets,
-                                  const std::vector<Instruction>& instructions, int64_t now, int64_t ttl_ns,
-                                  const std::map<std::string, NoteState>& stored, const std::string& what,
-                                  FleetEffects* fx,
-                                  const std::map<std::string, std::vector<std::string>>* ledger_active = nullptr);
+  std::vector<NoteResult> Reserve(
+      const std::string& instruction_id, const std::vector<std::string>& targets,
+      const std::vector<Instruction>& instructions, int64_t now, int64_t ttl_ns,
+      const std::map<std::string, NoteState>& stored, const std::string& what, FleetEffects* fx,
+      const std::map<std::string, std::vector<std::string>>* ledger_active = nullptr);
   // Whether a stream of the robot is attached here.
   bool HoldsStream(const std::string& robot_id) const;
   // After the store write: `stored` ok makes the note accepted (audit, push to the robot); an error drops
