@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
       "preset's)");
   opt("--goal-cost-factor", config.episode.goal_cost_factor,
       "geodesic goal field: speed factor 1 + k * cell cost, so paths keep away from walls (< 0: the "
-      "planner's default; planner/goal_field.h)");
+      "robot preset's; planner/goal_field.h)");
   bool keep_far_faces_open = false;
   app.add_flag("--no-extend-observed", keep_far_faces_open,
                "with a Level-2, do not close the cells Level-1 left unknown next to an observed wall "

@@ -35,6 +35,7 @@ std::vector<RobotPreset> MakePresets() {
     p.noise.std_v = 0.5;
     p.noise.std_omega = 0.1;
     p.lethal_margin_cells = 1.0;
+    p.goal_cost_factor = 10.0;
     p.source =
         "f1tenth_gym f110_env.py: wheelbase 0.33 m, |delta| <= 0.4189 rad, |d delta/dt| <= 3.2 rad/s, "
         "|a| <= 9.51 m/s^2, v -5..20 m/s";
@@ -100,6 +101,7 @@ void RobotPreset::ApplyTo(PlannerConfig& config, double v_max_mps) const {
   if (horizon_steps > 0) config.horizon_steps = horizon_steps;
   config.stall_free_horizon_steps = std::min(stall_free_horizon_steps, config.horizon_steps);
   config.cost.avoidable_after_steps = avoidable_after_steps;
+  config.goal_field.cost_factor = goal_cost_factor;
   config.noise.std_v = noise.std_v;
   config.noise.std_omega = noise.std_omega;
   config.noise.lognormal_sigma = noise.lognormal_sigma;

@@ -188,8 +188,10 @@ TEST(RobotPresetTest, NamedPresetsCarryTheirSourcedLimits) {
   // Stall recovery's free-rollout count: 1 s for a robot with a way out (stop, reverse, turn in place),
   // the whole horizon for the car that has none.
   EXPECT_EQ(pc.stall_free_horizon_steps, 10);
+  EXPECT_DOUBLE_EQ(pc.goal_field.cost_factor, 10.0);  // f1tenth's paths keep off the walls
   car.ApplyTo(pc, 3.0);
   EXPECT_EQ(pc.stall_free_horizon_steps, 0);
+  EXPECT_DOUBLE_EQ(pc.goal_field.cost_factor, 1.0);
   const StatusOr<RobotPreset> none = FindRobotPreset("tank");
   ASSERT_FALSE(none.ok());
   EXPECT_EQ(none.status().message(),

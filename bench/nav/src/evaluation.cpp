@@ -316,7 +316,9 @@ nlohmann::json SettingsJson(const EvalConfig& c) {
   if (e.reverse_max_mps >= 0.0) j["episode"]["reverse_max_mps"] = e.reverse_max_mps;
   if (e.noise_std_v >= 0.0) j["episode"]["noise_std_v"] = e.noise_std_v;
   if (e.noise_std_steer >= 0.0) j["episode"]["noise_std_steer"] = e.noise_std_steer;
-  if (e.goal_cost_factor >= 0.0) j["episode"]["goal_cost_factor"] = e.goal_cost_factor;
+  // The effective value, as for avoidable_after_steps: left out when 1, as every run before the option was.
+  if (const double k = e.goal_cost_factor >= 0.0 ? e.goal_cost_factor : e.robot.goal_cost_factor; k != 1.0)
+    j["episode"]["goal_cost_factor"] = k;
   if (!e.costmap.extend_observed_obstacles) j["episode"]["extend_observed_obstacles"] = false;
   return j;
 }

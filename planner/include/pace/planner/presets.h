@@ -52,6 +52,10 @@ struct RobotPreset {
   // them slower; 0 (off) for diff-drive and the ideal unicycle, which stop and turn in place
   // (planner/README.md, "Collisions the robot can still avoid").
   int avoidable_after_steps = 20;
+  // PlannerConfig::goal_field.cost_factor: the geodesic goal field's speed factor 1 + k * cell cost. 10 for
+  // f1tenth, whose shortest paths hugged wall tips it then could not turn round with its 0.74 m radius;
+  // 1 (the planner's default) for the others (planner/README.md, "Paths a car can follow").
+  double goal_cost_factor = 1.0;
   std::string source;  // where the limits come from
 
   // The preset's model, noise and horizon into `config`, with top speed v_max_mps (> 0; keeps the

@@ -100,7 +100,7 @@ struct EpisodeConfig {
   double reverse_max_mps = -1.0;       // fastest reverse of planner and plant (< 0: the preset's, -v_max)
   double noise_std_v = -1.0;           // planner sampling std of speed, m/s (< 0: the preset's)
   double noise_std_steer = -1.0;       // planner sampling std of steering (rad) or yaw rate (< 0: preset's)
-  double goal_cost_factor = -1.0;      // planner goal_field.cost_factor (< 0: the planner's default)
+  double goal_cost_factor = -1.0;      // planner goal_field.cost_factor (< 0: the robot preset's)
   double braking_weight = planner::CostWeights{}.braking_weight;  // planner cost.braking_weight (safe speed)
   bool record_trajectory = true;                                  // keep the poses (for the gallery)
   // When set, every control period of every episode appends one row to this CSV (pace-eval-nav --trace):
