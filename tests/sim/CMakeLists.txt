@@ -13,8 +13,9 @@ pace_add_test(dataset_test SOURCES dataset_test.cpp LIBS pace::sim)
 
 # The command-line tool end to end: 12 tiny worlds, then the manifest is checked (flat link-diameter
 # histogram, disjoint splits, shard files present with the recorded CRC-32), and a second run with a
-# different thread count must give identical bytes.
+# different thread count must give identical bytes. Under the sanitizers it takes about 110 s alone on 2
+# cores and ran past 300 s beside other jobs: the limit leaves room for a loaded machine.
 add_test(NAME sim_datagen_smoke
          COMMAND ${PACE_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/datagen_smoke.py $<TARGET_FILE:pace-datagen>
                  ${CMAKE_CURRENT_BINARY_DIR}/datagen_smoke)
-set_tests_properties(sim_datagen_smoke PROPERTIES TIMEOUT 300)
+set_tests_properties(sim_datagen_smoke PROPERTIES TIMEOUT 600)
