@@ -15,7 +15,6 @@
 #include <vector>
 
 #include "load_common.h"
-#include "pace/core/text.h"
 #include "pace/core/version.h"
 #include "pace/v1/fleet.grpc.pb.h"
 
@@ -103,10 +102,7 @@ double Ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(
 
 int RunDeliveryLoad(const DeliveryLoadOptions& o) {
   Arrivals arrivals;
-  std::vector<std::string> targets;  // --target may list several replicas: robot i connects to i mod n
-  for (std::string& t : SplitFields(o.target, ',')) {
-    if (!t.empty()) targets.push_back(std::move(t));
-  }
+  const std::vector<std::string> targets = Targets(o.target);  // robot i connects to i mod n
   if (targets.empty()) {
     std::fprintf(stderr, "pace-load: --target is empty\n");
     return 2;

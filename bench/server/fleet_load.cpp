@@ -14,7 +14,6 @@
 #include "load_common.h"
 #include "pace/core/clock.h"
 #include "pace/core/config.h"
-#include "pace/core/text.h"
 #include "pace/core/version.h"
 #include "pace/proto/convert.h"
 #include "pace/v1/fleet.grpc.pb.h"
@@ -170,10 +169,7 @@ void DriveRobot(const FleetLoadOptions& o, const std::string& target, int index,
 }  // namespace
 
 int RunFleetLoad(const FleetLoadOptions& o) {
-  std::vector<std::string> targets;
-  for (std::string& t : SplitFields(o.target, ',')) {
-    if (!t.empty()) targets.push_back(std::move(t));
-  }
+  const std::vector<std::string> targets = Targets(o.target);  // robot i connects to i mod n
   if (targets.empty()) {
     std::fprintf(stderr, "pace-load: --target is empty\n");
     return 2;

@@ -1,11 +1,14 @@
-// Shared by pace-load's modes: the synthetic Level-1 inputs and the percentile of a sample.
+// Shared by pace-load's modes: the synthetic Level-1 inputs, the percentile of a sample and the --target
+// list.
 #pragma once
 
 #include <algorithm>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "pace/core/grid.h"
+#include "pace/core/text.h"
 
 namespace pace::load {
 
@@ -30,6 +33,16 @@ inline double Percentile(std::vector<double> v, double p) {
   std::sort(v.begin(), v.end());
   const size_t i = std::min(v.size() - 1, static_cast<size_t>(p / 100.0 * (v.size() - 1) + 0.5));
   return v[i];
+}
+
+// The servers of --target, a comma-separated list (several replicas: robot i connects to i mod n), empty
+// entries dropped. Empty when there are none.
+inline std::vector<std::string> Targets(const std::string& target) {
+  std::vector<std::string> out;
+  for (std::string& t : SplitFields(target, ',')) {
+    if (!t.empty()) out.push_back(std::move(t));
+  }
+  return out;
 }
 
 }  // namespace pace::load

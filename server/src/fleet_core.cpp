@@ -223,18 +223,17 @@ FleetEffects FleetCore::Observe(const std::string& robot_id, const RobotTelemetr
   r->observed = true;
   r->pose = t.pose;
   r->velocity = t.velocity;
-  // Travel since the previous observation; a robot whose odometry restarted (lower value) counts as 0.
-  const double delta = r->odometry_m ? std::max(0.0, t.odometry_m - *r->odometry_m) : 0.0;
+  const std::optional<double> previous = r->odometry_m;
   r->odometry_m = t.odometry_m;
   bool push = false;
   for (Note& n : r->notes) {
     // A reservation reaches no one: it travels once committed, from its mark (the odometry at issue).
     if (!n.committed) continue;
-    // A note with a mark travels from it: after a failover the mark is the previous holder's, and the
-    // robot's odometry since then is its travel. The mark is set before the step, so a stored note holds
-    // travelled_m and the odometry it corresponds to.
-    const double travel =
-        n.note.odometry_mark_m ? std::max(0.0, t.odometry_m - *n.note.odometry_mark_m) : delta;
+    // Travel since the note's mark (after a failover, the previous holder's), else since the previous
+    // observation; a robot whose odometry restarted (lower value) counts as 0. The mark is set before the
+    // step, so a stored note holds travelled_m and the odometry it corresponds to.
+    const std::optional<double> from = n.note.odometry_mark_m ? n.note.odometry_mark_m : previous;
+    const double travel = from ? std::max(0.0, t.odometry_m - *from) : 0.0;
     n.note.odometry_mark_m = t.odometry_m;
     push |= StepNote(&n.note, {NoteInput::Kind::kTravel, now, travel, ""}, &fx);
   }

@@ -401,8 +401,7 @@ void FleetHub::SyncLoop() {
     lock.unlock();
     std::vector<std::string> here;
     for (const std::string& id : robots) {
-      const std::optional<RobotSnapshot> r = core_.Find(id);
-      if (r && r->connected) here.push_back(id);
+      if (core_.HoldsStream(id)) here.push_back(id);
     }
     bool failed = false;
     if (!here.empty()) {

@@ -2,10 +2,8 @@
 
 #include <sqlite3.h>
 
-#include <cstring>
 #include <mutex>
 #include <optional>
-#include <utility>
 
 #include "note_codec.h"
 
@@ -141,13 +139,19 @@ Status SqliteFleetStore::Init(int64_t max_bytes) {
   }
   // Databases from before revisions and odometry marks: add the columns (existing rows get revision 0 and
   // no mark, so they age from the next observation, as before).
-  const std::pair<const char*, const char*> added[] = {{"notes", "revision INTEGER NOT NULL DEFAULT 0"},
-                                                       {"estop", "revision INTEGER NOT NULL DEFAULT 0"},
-                                                       {"notes", "odometry_mark_m REAL"}};
-  for (const auto& [table, column] : added) {
-    const std::string name(column, std::strchr(column, ' '));
-    PACE_ASSIGN_OR_RETURN(bool has, HasColumn(table, name));
-    if (!has) PACE_RETURN_IF_ERROR(Exec(std::string("ALTER TABLE ") + table + " ADD COLUMN " + column + ";"));
+  struct Added {
+    const char* table;
+    const char* column;
+    const char* type;
+  };
+  for (const Added& a : {Added{"notes", "revision", "INTEGER NOT NULL DEFAULT 0"},
+                         Added{"estop", "revision", "INTEGER NOT NULL DEFAULT 0"},
+                         Added{"notes", "odometry_mark_m", "REAL"}}) {
+    PACE_ASSIGN_OR_RETURN(bool has, HasColumn(a.table, a.column));
+    if (!has) {
+      PACE_RETURN_IF_ERROR(
+          Exec(std::string("ALTER TABLE ") + a.table + " ADD COLUMN " + a.column + " " + a.type + ";"));
+    }
   }
   return Status::Ok();
 }
