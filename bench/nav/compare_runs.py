@@ -2,29 +2,41 @@
 """Two pace-eval-nav runs of the same episodes, side by side: per case and speed, the successes of each and
 the change in mean time to goal over the episodes both runs finish.
 
-Usage: bench/nav/compare_runs.py BEFORE/episodes.csv AFTER/episodes.csv
+Usage: bench/nav/compare_runs.py [--cases X:Y] BEFORE/episodes.csv AFTER/episodes.csv
 
 An episode is (case, speed, link diameter, episode index); only those in both files count. "time" is the
 mean time_s of AFTER over the episodes that succeed in both, divided by BEFORE's mean over the same
-episodes, minus 1 (negative: AFTER is faster). Standard library only.
+episodes, minus 1 (negative: AFTER is faster). "only before" / "only after": episodes one run finishes and
+the other does not. --cases X:Y pairs case X of BEFORE with case Y of AFTER instead of each case with
+itself (for example a:e, forecasts against Level-1 alone from two run folders). Standard library only.
 """
 import csv
 import sys
 
 
-def load(path):
+def load(path, case=None, as_case=None):
     with open(path, newline="") as f:
-        return {(r["case"], r["speed"], r["link_diameter"], r["episode"]): r for r in csv.DictReader(f)}
+        rows = [r for r in csv.DictReader(f) if case is None or r["case"] == case]
+    return {(as_case or r["case"], r["speed"], r["link_diameter"], r["episode"]): r for r in rows}
 
 
 def main():
-    if len(sys.argv) != 3:
+    args = sys.argv[1:]
+    pair = None
+    if len(args) == 4 and args[0] == "--cases" and len(args[1].split(":")) == 2:
+        pair = args[1].split(":")
+        args = args[2:]
+    if len(args) != 2:
         sys.exit(__doc__)
-    before, after = load(sys.argv[1]), load(sys.argv[2])
+    if pair:
+        label = f"{pair[0]}:{pair[1]}"
+        before, after = load(args[0], pair[0], label), load(args[1], pair[1], label)
+    else:
+        before, after = load(args[0]), load(args[1])
     shared = [k for k in after if k in before]
     print("| case | speed m/s | episodes | successes before | successes after | collisions before | "
-          "collisions after | both finish | time after / before - 1 |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "collisions after | both finish | time after / before - 1 | only before | only after |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for case, speed in sorted({(k[0], k[1]) for k in shared}, key=lambda cs: (cs[0], float(cs[1]))):
         keys = [k for k in shared if k[0] == case and k[1] == speed]
         ok = lambda r: r["success"] == "1"
@@ -32,9 +44,12 @@ def main():
         t_before = sum(float(before[k]["time_s"]) for k in both)
         t_after = sum(float(after[k]["time_s"]) for k in both)
         ratio = f"{100.0 * (t_after / t_before - 1.0):+.1f}%" if both else "-"
+        only_before = sum(ok(before[k]) and not ok(after[k]) for k in keys)
+        only_after = sum(ok(after[k]) and not ok(before[k]) for k in keys)
         print(f"| ({case}) | {speed} | {len(keys)} | {sum(ok(before[k]) for k in keys)} | "
               f"{sum(ok(after[k]) for k in keys)} | {sum(before[k]['collided'] == '1' for k in keys)} | "
-              f"{sum(after[k]['collided'] == '1' for k in keys)} | {len(both)} | {ratio} |")
+              f"{sum(after[k]['collided'] == '1' for k in keys)} | {len(both)} | {ratio} | {only_before} | "
+              f"{only_after} |")
 
 
 if __name__ == "__main__":
