@@ -6,6 +6,7 @@ add_library(pace_sim
   src/geometry.cpp
   src/world.cpp
   src/visibility.cpp
+  src/local_world.cpp
   src/raster.cpp
   src/lidar.cpp
   src/level2.cpp

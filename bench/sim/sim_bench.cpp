@@ -1,5 +1,6 @@
 // Samples per second of the dataset pipeline (Level-1 + Level-2 + oracle) and of its parts, single thread,
-// on generated 25-vertex worlds (link diameters 3..8, seed 1).
+// on generated 25-vertex worlds (link diameters 3..8, seed 1); and the scans of a large grid-traced map
+// (tests/sim/test_worlds.h GridMap: what an imported SLAM map looks like), whole world against cut to range.
 #include <benchmark/benchmark.h>
 
 #include <vector>
@@ -9,6 +10,7 @@
 #include "pace/sim/oracle.h"
 #include "pace/sim/visibility.h"
 #include "pace/sim/world_generator.h"
+#include "test_worlds.h"
 
 namespace {
 
@@ -129,6 +131,79 @@ void BM_GenerateWorld(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_GenerateWorld)->Unit(benchmark::kMillisecond)->Iterations(12);
+
+// Grid maps side by side (GridMap 1..4 tiled 2 x 2, 36 x 30 m, about 2,700 edges): viewpoints in free space.
+struct LargeMap {
+  pace::sim::World world;
+  std::vector<pace::Pose2D> poses;
+  LargeMap() {
+    pace::sim::Ring outer;
+    std::vector<pace::sim::Ring> holes;
+    // One map's free region, shifted; the tiles' outer rings become holes' neighbours in one big hall.
+    const pace::sim::World tile = pace::sim::testing::GridMap(1);
+    const Eigen::Vector2d lo = tile.min_corner() - Eigen::Vector2d(0.5, 0.5);
+    const Eigen::Vector2d size = tile.max_corner() - tile.min_corner() + Eigen::Vector2d(1.0, 1.0);
+    outer = {lo, lo + Eigen::Vector2d(2 * size.x(), 0), lo + 2 * size, lo + Eigen::Vector2d(0, 2 * size.y())};
+    for (int t = 0; t < 4; ++t) {
+      const pace::sim::World g = pace::sim::testing::GridMap(1 + t);
+      const Eigen::Vector2d shift((t % 2) * size.x(), (t / 2) * size.y());
+      for (const pace::sim::Ring& h : g.holes()) {
+        holes.push_back(h);
+        for (auto& p : holes.back()) p += shift;
+      }
+    }
+    world = *pace::sim::World::Create(outer, holes, "grid-map-2x2");
+    pace::sim::Rng rng(3);
+    while (poses.size() < 64) {
+      const Eigen::Vector2d p(rng.Uniform(world.min_corner().x(), world.max_corner().x()),
+                              rng.Uniform(world.min_corner().y(), world.max_corner().y()));
+      if (world.Contains(p) && world.DistanceToBoundary(p) > 0.3)
+        poses.push_back({p.x(), p.y(), rng.Uniform(-3, 3)});
+    }
+  }
+};
+
+const LargeMap& M() {
+  static const LargeMap m;
+  return m;
+}
+
+// Arg 0: the whole world (ComputeVisibility); 1: cut to the 12 m range (ComputeVisibilityWithin, what the
+// scans use).
+void BM_VisibilityLargeMap(benchmark::State& state) {
+  const LargeMap& m = M();
+  const pace::sim::LidarConfig lidar;
+  int i = 0;
+  for (auto _ : state) {
+    const Eigen::Vector2d q = m.poses[i++ % m.poses.size()].position();
+    auto v = state.range(0) == 0 ? pace::sim::ComputeVisibility(m.world, q)
+                                 : pace::sim::ComputeVisibilityWithin(m.world, q, lidar.max_range_m);
+    benchmark::DoNotOptimize(v);
+  }
+  state.counters["edges"] = m.world.num_vertices();
+}
+BENCHMARK(BM_VisibilityLargeMap)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+void BM_Level2LargeMap(benchmark::State& state) {
+  const LargeMap& m = M();
+  const pace::sim::LidarConfig lidar;
+  int i = 0;
+  int64_t scans = 0;
+  for (auto _ : state) {
+    const pace::Pose2D& pose = m.poses[i++ % m.poses.size()];
+    state.PauseTiming();
+    const pace::OccupancyGrid l1 = pace::sim::SimulateLevel1(m.world, pose, lidar);
+    scans += static_cast<int64_t>(
+        pace::sim::FrontierPoints(m.world, pace::sim::CastScan(m.world, pose.position(), pose.theta, lidar),
+                                  lidar, {})
+            .size());
+    state.ResumeTiming();
+    auto l2 = pace::sim::ComputeLevel2(m.world, pose, l1, lidar, {});
+    benchmark::DoNotOptimize(l2);
+  }
+  state.counters["frontier_scans_per_sample"] = static_cast<double>(scans) / std::max(1, i);
+}
+BENCHMARK(BM_Level2LargeMap)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -43,7 +43,7 @@ Scan CastScanWithFan(const World& world, const Eigen::Vector2d& origin, const Be
   Scan scan;
   scan.origin = origin;
   scan.start_angle = fan.start_angle;
-  scan.visibility = ComputeVisibility(world, origin);
+  scan.visibility = ComputeVisibilityWithin(world, origin, max_range_m);
   const auto& vs = scan.visibility.vertices();
   if (vs.empty()) return scan;
   const size_t n = fan.dirs.size();
@@ -59,7 +59,10 @@ Scan CastScanWithFan(const World& world, const Eigen::Vector2d& origin, const Be
     const size_t k = idx == 0 ? m - 1 : idx - 1;
     double t = RayToBoundaryEdge(scan.visibility, k, fan.dirs[i]);
     int edge = vs[k].edge_to_next;
-    if (!(t >= 0.0) || !std::isfinite(t) || edge < 0) {
+    // A piece of a range-limited polygon's limit lies beyond the range: no hit (checked, so a numerically
+    // odd piece cannot cut a beam short).
+    const bool beyond = edge == kBeyondRange && t > max_range_m;
+    if (!beyond && (!(t >= 0.0) || !std::isfinite(t) || edge < 0)) {
       // Degenerate (a beam exactly along a window): ask the walls directly.
       std::tie(t, edge) = world.RayCast(origin, fan.dirs[i]);
     }

@@ -71,6 +71,10 @@ StatusOr<World> World::Create(Ring outer, std::vector<Ring> holes, std::string n
       }
     }
   }
+  return FromOrientedRings(std::move(outer), std::move(holes), std::move(name));
+}
+
+World World::FromOrientedRings(Ring outer, std::vector<Ring> holes, std::string name) {
   World w;
   w.outer_ = std::move(outer);
   w.holes_ = std::move(holes);

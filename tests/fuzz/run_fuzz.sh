@@ -108,7 +108,7 @@ generate_protos() {
 core_srcs=(core/src/status.cpp core/src/config.cpp core/src/file.cpp core/src/grid.cpp
   core/src/instruction.cpp core/src/pose.cpp)
 language_srcs=(language/src/parser.cpp language/src/lexicon.cpp language/src/interpreter.cpp)
-sim_srcs=(sim/src/geometry.cpp sim/src/world.cpp sim/src/visibility.cpp)
+sim_srcs=(sim/src/geometry.cpp sim/src/world.cpp sim/src/visibility.cpp sim/src/local_world.cpp)
 srcs=()
 gens=()
 libs=()

@@ -1,6 +1,7 @@
 pace_add_test(geometry_test SOURCES geometry_test.cpp LIBS pace::sim)
 pace_add_test(world_test SOURCES world_test.cpp LIBS pace::sim)
 pace_add_test(visibility_test SOURCES visibility_test.cpp LIBS pace::sim)
+pace_add_test(visibility_within_test SOURCES visibility_within_test.cpp LIBS pace::sim)
 pace_add_test(lidar_test SOURCES lidar_test.cpp LIBS pace::sim)
 pace_add_test(level2_test SOURCES level2_test.cpp LIBS pace::sim)
 pace_add_test(link_distance_test SOURCES link_distance_test.cpp LIBS pace::sim)

@@ -1,8 +1,11 @@
 // Small hand-checkable worlds shared by the sim tests.
 #pragma once
 
+#include <cmath>
 #include <vector>
 
+#include "pace/sim/random.h"
+#include "pace/sim/ros_map.h"
 #include "pace/sim/world.h"
 
 namespace pace::sim::testing {
@@ -47,6 +50,53 @@ inline World ZigZag(int bends) {
   Ring ring = right;
   for (auto it = left.rbegin(); it != left.rend(); ++it) ring.push_back(*it);
   return *World::Create(ring);
+}
+
+// A square hall of side `side` with a square pillar (side 0.8 m, turned by `turn` radians) every `pitch`.
+inline World PillarHall(double side, double pitch, double turn) {
+  Ring outer = {{0, 0}, {side, 0}, {side, side}, {0, side}};
+  std::vector<Ring> holes;
+  for (double x = pitch; x < side - 1.0; x += pitch) {
+    for (double y = pitch; y < side - 1.0; y += pitch) {
+      Ring h;
+      for (int k = 0; k < 4; ++k) {
+        const double a = turn + M_PI / 4 + k * M_PI / 2;
+        h.push_back({x + 0.4 * M_SQRT2 * std::cos(a), y + 0.4 * M_SQRT2 * std::sin(a)});
+      }
+      holes.push_back(h);
+    }
+  }
+  return *World::Create(outer, holes, "pillar-hall");
+}
+
+// A 18 x 15 m grid map at 0.05 m (as map_server writes them, traced as ImportRosMap does): a border wall and
+// 260 random rectangular obstacles, about 600 to 700 edges.
+inline World GridMap(uint64_t seed) {
+  PgmImage img;
+  img.width = 360;
+  img.height = 300;
+  img.maxval = 255;
+  img.pixels.assign(static_cast<size_t>(img.width) * img.height, 254);
+  auto set = [&](int r, int c, uint16_t v) { img.pixels[static_cast<size_t>(r) * img.width + c] = v; };
+  for (int r = 0; r < img.height; ++r) {
+    for (int c = 0; c < img.width; ++c) {
+      if (r < 3 || c < 3 || r >= img.height - 3 || c >= img.width - 3) set(r, c, 0);
+    }
+  }
+  Rng rng(seed);
+  for (int k = 0; k < 260; ++k) {
+    const int r0 = static_cast<int>(rng.Uniform(5, img.height - 20));
+    const int c0 = static_cast<int>(rng.Uniform(5, img.width - 20));
+    const int h = static_cast<int>(rng.Uniform(1, 9)), w = static_cast<int>(rng.Uniform(1, 9));
+    for (int r = r0; r < r0 + h; ++r) {
+      for (int c = c0; c < c0 + w; ++c) set(r, c, 0);
+    }
+  }
+  RosMapYaml yaml;
+  yaml.resolution = 0.05;
+  yaml.origin[0] = -3.0;
+  yaml.origin[1] = 1.0;
+  return *WorldFromRosMap(yaml, img, "grid-map");
 }
 
 }  // namespace pace::sim::testing

@@ -9,7 +9,8 @@
 // Algorithm: for every world vertex u visible from q, the ray q->u either stops at u (its two edges lie on
 // both sides of the ray) or grazes it and continues to the next wall (both edges on one side), which makes a
 // window. Events are sorted by angle; consecutive vertices are joined by the wall edge they share.
-// O(n^2) for n vertices, which for the 25-vertex worlds costs microseconds.
+// O(n^2) for n vertices, which for the 25-vertex worlds costs microseconds; ComputeVisibilityWithin keeps n
+// to the walls within range on large maps.
 //
 //   pace::sim::VisibilityPolygon v = pace::sim::ComputeVisibility(world, {0.5, 0.5});
 //   double r = v.RangeAt(M_PI / 4);          // distance to the wall along 45 degrees
@@ -26,10 +27,14 @@
 
 namespace pace::sim {
 
+// edge_to_next of a boundary piece outside the range of ComputeVisibilityWithin (not a wall, not a window).
+inline constexpr int kBeyondRange = -2;
+
 struct VisibilityVertex {
   Eigen::Vector2d p;      // world frame
   double angle = 0.0;     // atan2 of p - origin, in (-pi, pi]
-  int edge_to_next = -1;  // world edge carrying the boundary from this vertex to the next; -1: a window
+  int edge_to_next = -1;  // world edge carrying the boundary from this vertex to the next; -1: a window;
+                          // kBeyondRange: the limit of a range-limited polygon
 };
 
 struct Window {
@@ -53,12 +58,30 @@ class VisibilityPolygon {
 
  private:
   friend VisibilityPolygon ComputeVisibility(const World& world, const Eigen::Vector2d& origin);
+
+  // The same polygon inside the disc of `radius` around `origin` (the LiDAR's range): equal ranges, walls and
+  // windows there. Large worlds (imported SLAM maps with thousands of wall edges) are first cut to a box just
+  // round the disc, so the cost depends on the walls in range, not on the size of the map. Outside the disc
+  // the boundary may follow that box instead of the world: those pieces carry edge_to_next == kBeyondRange
+  // and lie farther than `radius` from the origin. Small worlds, and any cut that would not be exact (a
+  // vertex on the box), take the whole world.
+  VisibilityPolygon ComputeVisibilityWithin(const World& world, const Eigen::Vector2d& origin, double radius);
+  friend VisibilityPolygon ComputeVisibilityWithin(const World& world, const Eigen::Vector2d& origin,
+                                                   double radius);
   Eigen::Vector2d origin_{0, 0};
   std::vector<VisibilityVertex> vertices_;
 };
 
 // `origin` must lie in free space (not on a wall); otherwise the result is empty.
 VisibilityPolygon ComputeVisibility(const World& world, const Eigen::Vector2d& origin);
+
+// The same polygon inside the disc of `radius` around `origin` (the LiDAR's range): equal ranges, walls and
+// windows there. Large worlds (imported SLAM maps with thousands of wall edges) are first cut to a box just
+// round the disc, so the cost depends on the walls in range, not on the size of the map. Outside the disc
+// the boundary may follow that box instead of the world: those pieces carry edge_to_next == kBeyondRange and
+// lie farther than `radius` from the origin. Small worlds, and any cut that would not be exact (a vertex on
+// the box), take the whole world.
+VisibilityPolygon ComputeVisibilityWithin(const World& world, const Eigen::Vector2d& origin, double radius);
 
 // Distance along the ray from the origin at `angle` to the line through vertices k and k+1 of `poly`
 // (used by the angular walk); +inf when the ray is parallel to that edge.

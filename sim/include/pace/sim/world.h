@@ -28,6 +28,10 @@
 
 namespace pace::sim {
 
+namespace internal {
+struct WorldCut;  // sim/src/local_world.cpp: builds cut worlds from rings it has already made valid
+}  // namespace internal
+
 // One boundary edge of the world; `ring` 0 is the outer boundary, 1.. the holes.
 struct Edge {
   Eigen::Vector2d a;
@@ -74,6 +78,10 @@ class World {
   void set_meta_json(std::string meta) { meta_json_ = std::move(meta); }
 
  private:
+  friend struct internal::WorldCut;
+  // Rings already valid and oriented (outer counter-clockwise, holes clockwise): builds the edges only.
+  static World FromOrientedRings(Ring outer, std::vector<Ring> holes, std::string name);
+
   Ring outer_;
   std::vector<Ring> holes_;
   std::string name_;
