@@ -1,6 +1,7 @@
 #include "pace/language/parser.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <optional>
 #include <sstream>
@@ -286,6 +287,43 @@ size_t ParseQuantity(const std::vector<RawToken>& raw, size_t i, Token* out) {
   return k - i;
 }
 
+// Phrases of several words that mean one thing together, tried in this order before the words alone.
+struct MultiWord {
+  std::array<std::string_view, 3> words;  // empty tail: a shorter phrase
+  Sem sem;
+  double value;
+};
+constexpr MultiWord kMultiWords[] = {
+    {{"dont", "cut", ""}, Sem::kDontCut, 0},
+    {{"no", "cut", ""}, Sem::kDontCut, 0},
+    {{"do", "not", "cut"}, Sem::kDontCut, 0},
+    {{"u", "turn", ""}, Sem::kSeverity, 1},
+    // An open or tight hairpin is still a hairpin: severity is the turn angle (>= 150 deg), not the radius.
+    {{"open", "hairpin", ""}, Sem::kSeverity, 1},
+    {{"tight", "hairpin", ""}, Sem::kSeverity, 1},
+    {{"double", "caution", ""}, Sem::kCaution, 0},
+    {{"triple", "caution", ""}, Sem::kCaution, 0},
+    {{"and", "then", ""}, Sem::kThen, 0},
+    {{"after", "that", ""}, Sem::kThen, 0},
+    {{"followed", "by", ""}, Sem::kThen, 0},
+    // "right away": the adverb, not the direction. ("right now" stays "right" + "now": "hard right now".)
+    {{"right", "away", ""}, Sem::kInto, 0},
+};
+
+// The raw tokens used by the multi-word phrase starting at i (0: none); fills out's meaning and range.
+size_t MatchMultiWord(const std::vector<RawToken>& raw, size_t i, Token* out) {
+  for (const MultiWord& m : kMultiWords) {
+    size_t n = 0;
+    while (n < m.words.size() && !m.words[n].empty() && IsWord(raw, i + n, m.words[n])) ++n;
+    if (n < m.words.size() && !m.words[n].empty()) continue;
+    out->sem = m.sem;
+    out->value = m.value;
+    out->last = i + n - 1;
+    return n;
+  }
+  return 0;
+}
+
 struct Phrased {
   std::vector<Token> tokens;
 };
@@ -312,58 +350,9 @@ Phrased Phrase(const std::vector<RawToken>& raw, SeverityScale scale) {
     }
     const std::string& w = raw[i].lower;
     // Multi-word forms.
-    if ((w == "dont" && IsWord(raw, i + 1, "cut")) || (w == "no" && IsWord(raw, i + 1, "cut"))) {
-      t.sem = Sem::kDontCut;
-      t.last = i + 1;
+    if (const size_t used = MatchMultiWord(raw, i, &t); used > 0) {
       out.push_back(t);
-      i += 2;
-      continue;
-    }
-    if (w == "do" && IsWord(raw, i + 1, "not") && IsWord(raw, i + 2, "cut")) {
-      t.sem = Sem::kDontCut;
-      t.last = i + 2;
-      out.push_back(t);
-      i += 3;
-      continue;
-    }
-    if (w == "u" && IsWord(raw, i + 1, "turn")) {
-      t.sem = Sem::kSeverity;
-      t.value = 1;
-      t.last = i + 1;
-      out.push_back(t);
-      i += 2;
-      continue;
-    }
-    // An open or tight hairpin is still a hairpin: severity is the turn angle (>= 150 deg), not the radius.
-    if ((w == "open" || w == "tight") && IsWord(raw, i + 1, "hairpin")) {
-      t.sem = Sem::kSeverity;
-      t.value = 1;
-      t.last = i + 1;
-      out.push_back(t);
-      i += 2;
-      continue;
-    }
-    if ((w == "double" || w == "triple") && IsWord(raw, i + 1, "caution")) {
-      t.sem = Sem::kCaution;
-      t.last = i + 1;
-      out.push_back(t);
-      i += 2;
-      continue;
-    }
-    if ((w == "and" && IsWord(raw, i + 1, "then")) || (w == "after" && IsWord(raw, i + 1, "that")) ||
-        (w == "followed" && IsWord(raw, i + 1, "by"))) {
-      t.sem = Sem::kThen;
-      t.last = i + 1;
-      out.push_back(t);
-      i += 2;
-      continue;
-    }
-    // "right away": the adverb, not the direction. ("right now" stays "right" + "now": "hard right now".)
-    if (w == "right" && IsWord(raw, i + 1, "away")) {
-      t.sem = Sem::kInto;
-      t.last = i + 1;
-      out.push_back(t);
-      i += 2;
+      i += used;
       continue;
     }
     const WordInfo info = LookUpWord(w);
