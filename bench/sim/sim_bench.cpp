@@ -132,35 +132,10 @@ void BM_GenerateWorld(benchmark::State& state) {
 }
 BENCHMARK(BM_GenerateWorld)->Unit(benchmark::kMillisecond)->Iterations(12);
 
-// Grid maps side by side (GridMap 1..4 tiled 2 x 2, 36 x 30 m, about 2,700 edges): viewpoints in free space.
+// tests/sim/test_worlds.h GridMapHall (36 x 30 m, 4,052 edges), viewpoints in free space.
 struct LargeMap {
-  pace::sim::World world;
-  std::vector<pace::Pose2D> poses;
-  LargeMap() {
-    pace::sim::Ring outer;
-    std::vector<pace::sim::Ring> holes;
-    // One map's free region, shifted; the tiles' outer rings become holes' neighbours in one big hall.
-    const pace::sim::World tile = pace::sim::testing::GridMap(1);
-    const Eigen::Vector2d lo = tile.min_corner() - Eigen::Vector2d(0.5, 0.5);
-    const Eigen::Vector2d size = tile.max_corner() - tile.min_corner() + Eigen::Vector2d(1.0, 1.0);
-    outer = {lo, lo + Eigen::Vector2d(2 * size.x(), 0), lo + 2 * size, lo + Eigen::Vector2d(0, 2 * size.y())};
-    for (int t = 0; t < 4; ++t) {
-      const pace::sim::World g = pace::sim::testing::GridMap(1 + t);
-      const Eigen::Vector2d shift((t % 2) * size.x(), (t / 2) * size.y());
-      for (const pace::sim::Ring& h : g.holes()) {
-        holes.push_back(h);
-        for (auto& p : holes.back()) p += shift;
-      }
-    }
-    world = *pace::sim::World::Create(outer, holes, "grid-map-2x2");
-    pace::sim::Rng rng(3);
-    while (poses.size() < 64) {
-      const Eigen::Vector2d p(rng.Uniform(world.min_corner().x(), world.max_corner().x()),
-                              rng.Uniform(world.min_corner().y(), world.max_corner().y()));
-      if (world.Contains(p) && world.DistanceToBoundary(p) > 0.3)
-        poses.push_back({p.x(), p.y(), rng.Uniform(-3, 3)});
-    }
-  }
+  pace::sim::World world = pace::sim::testing::GridMapHall();
+  std::vector<pace::Pose2D> poses = pace::sim::testing::FreePoses(world, 3, 64, 0.3);
 };
 
 const LargeMap& M() {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "pace/core/pose.h"
 #include "pace/sim/random.h"
 #include "pace/sim/ros_map.h"
 #include "pace/sim/world.h"
@@ -97,6 +98,38 @@ inline World GridMap(uint64_t seed) {
   yaml.origin[0] = -3.0;
   yaml.origin[1] = 1.0;
   return *WorldFromRosMap(yaml, img, "grid-map");
+}
+
+// GridMap 1..4 side by side (2 x 2) in one hall, about 36 x 30 m and 4,000 edges: a large imported map.
+inline World GridMapHall() {
+  const World tile = GridMap(1);
+  const Eigen::Vector2d lo = tile.min_corner() - Eigen::Vector2d(0.5, 0.5);
+  const Eigen::Vector2d size = tile.max_corner() - tile.min_corner() + Eigen::Vector2d(1.0, 1.0);
+  const Ring outer = {lo, lo + Eigen::Vector2d(2 * size.x(), 0), lo + 2 * size,
+                      lo + Eigen::Vector2d(0, 2 * size.y())};
+  std::vector<Ring> holes;
+  for (int t = 0; t < 4; ++t) {
+    const World g = GridMap(1 + t);
+    const Eigen::Vector2d shift((t % 2) * size.x(), (t / 2) * size.y());
+    for (const Ring& h : g.holes()) {
+      holes.push_back(h);
+      for (auto& p : holes.back()) p += shift;
+    }
+  }
+  return *World::Create(outer, holes, "grid-map-hall");
+}
+
+// `count` poses drawn uniformly over the world's bounds, kept where the clearance exceeds `clearance`.
+inline std::vector<Pose2D> FreePoses(const World& w, uint64_t seed, int count, double clearance) {
+  Rng rng(seed);
+  std::vector<Pose2D> out;
+  while (static_cast<int>(out.size()) < count) {
+    const Eigen::Vector2d p(rng.Uniform(w.min_corner().x(), w.max_corner().x()),
+                            rng.Uniform(w.min_corner().y(), w.max_corner().y()));
+    const double theta = rng.Uniform(-M_PI, M_PI);
+    if (w.Contains(p) && w.DistanceToBoundary(p) > clearance) out.push_back({p.x(), p.y(), theta});
+  }
+  return out;
 }
 
 }  // namespace pace::sim::testing

@@ -21,15 +21,10 @@ using testing::PillarHall;
 
 constexpr double kRange = 4.0;
 
-// Free points with some clearance, drawn uniformly over the world's bounds.
+// Free points with some clearance.
 std::vector<Eigen::Vector2d> FreePoints(const World& w, uint64_t seed, int count) {
-  Rng rng(seed);
   std::vector<Eigen::Vector2d> out;
-  while (static_cast<int>(out.size()) < count) {
-    const Eigen::Vector2d p(rng.Uniform(w.min_corner().x(), w.max_corner().x()),
-                            rng.Uniform(w.min_corner().y(), w.max_corner().y()));
-    if (w.Contains(p) && w.DistanceToBoundary(p) > 0.05) out.push_back(p);
-  }
+  for (const Pose2D& p : testing::FreePoses(w, seed, count, 0.05)) out.push_back(p.position());
   return out;
 }
 
