@@ -1,6 +1,7 @@
 // Forecaster inference latency in C++ (both networks, one forward pass) for batch 1, 4, 8, 16, fp32 and
 // bf16, with the achieved GFLOP/s; and the machine's own 3x3-convolution throughput as the yardstick
-// (batch 8, 64 channels, 120 x 120; bench/README.md compares the model's throughput with it).
+// (batch 8, 64 channels, 120 x 120; bench/results/models-bench/README.md compares the model's throughput with
+// it).
 //
 //   pace_models_bench [--benchmark_repetitions=5 --benchmark_report_aggregates_only=true]
 //   PACE_MODEL_DIR=... pace_models_bench       # another exported model

@@ -38,7 +38,8 @@ struct RuntimeOptions {
   int warmup_batches = 1;                  // forward passes at load time, so the first request is not slow
   // Largest batch one forward pass takes; a larger Run() batch runs as consecutive chunks of this size.
   // On a 2-core CPU the per-sample cost falls up to batch 4 and rises after (the full-resolution
-  // activations of larger batches leave the cache; bench/README.md), so 4 is the default. 0: no limit.
+  // activations of larger batches leave the cache; bench/results/models-bench/README.md), so 4 is the
+  // default. 0: no limit.
   int max_forward_batch = 4;
   // false: Run() calls are serialised (one forward pass at a time, using intra_op_threads). true: each
   // calling thread runs its own pass concurrently (TorchScript inference is re-entrant); meant for

@@ -25,8 +25,9 @@ struct ServerConfig {
   std::string listen = "127.0.0.1:50051";             // gRPC address, HOST:PORT (port 0 = OS chooses)
   std::string metrics_listen = "127.0.0.1:9464";      // metrics address, HOST:PORT; empty = no metrics
   std::string model_path = "models/weights/compact";  // directory of the exported model
-  // In one forward pass the per-sample cost falls up to batch 4 and not beyond (bench/README.md,
-  // pace_models_bench); the default 2 goes with the two inference workers below.
+  // In one forward pass the per-sample cost falls up to batch 4 and not beyond
+  // (bench/results/models-bench/README.md, pace_models_bench); the default 2 goes with the two inference
+  // workers below.
   int max_batch_size = 2;  // most requests run in one forward pass
   // 0 = greedy: a free worker takes whatever is queued at once; batches form from what arrives while the
   // previous batch computes, so a lone caller never waits for company.
@@ -36,7 +37,7 @@ struct ServerConfig {
   int inference_workers = 2;        // batches computed at once (each with intra_op_threads)
   // Before readiness, every worker runs every batch size 1..max_batch_size this many times (BatcherOptions).
   int warmup_rounds = 3;
-  // Defaults chosen by measurement on 2 cores (bench/README.md, "pace-server load"): 2 workers x 1 thread at
+  // Defaults chosen by measurement on 2 cores (bench/results/server-load/README.md): 2 workers x 1 thread at
   // max batch 2 serve more requests/s than one 2-thread worker at batch 1; one 2-thread worker has the lowest
   // latency for one caller.
   int64_t max_message_bytes = 4 * 1024 * 1024;  // larger requests are refused by gRPC
