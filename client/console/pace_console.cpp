@@ -4,10 +4,10 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
-#include <csignal>
 #include <iostream>
 
 #include "pace/console/console.h"
+#include "pace/core/signals.h"
 #include "pace/core/version.h"
 
 int main(int argc, char** argv) {
@@ -28,12 +28,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
-  // Block SIGINT/SIGTERM before any thread starts, so only the sigwait below receives them.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // Before any thread starts, so only the wait below receives them.
+  const pace::TerminationSignals signals;
 
   auto console = pace::console::Console::Start(config);
   if (!console.ok()) {
@@ -44,9 +40,7 @@ int main(int argc, char** argv) {
   // The line scripts and tests wait for: the address a person opens.
   spdlog::info("{} console on http://{}:{}/ for pace-server {}", pace::kVersionString, host,
                (*console)->port(), config.fleet.server);
-  int sig = 0;
-  sigwait(&signals, &sig);
-  spdlog::info("received {}", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+  spdlog::info("received {}", pace::TerminationSignals::Name(signals.Wait()));
   (*console)->Stop();
   return 0;
 }

@@ -2,13 +2,12 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
-#include <csignal>
 #include <cstdlib>
-#include <ctime>
 #include <iostream>
 
 #include "pace/core/config.h"
 #include "pace/core/file.h"
+#include "pace/core/signals.h"
 #include "pace/core/version.h"
 #include "pace/server/server.h"
 
@@ -121,12 +120,8 @@ int main(int argc, char** argv) {
   }
   spdlog::set_level(spdlog::level::from_str(log_level));
 
-  // Block SIGINT/SIGTERM before any thread starts, so only the sigwait below receives them.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // Before any thread starts, so only the waits below receive them.
+  const pace::TerminationSignals signals;
 
   auto server = pace::server::PaceServer::Start(config);
   if (!server.ok()) {
@@ -134,7 +129,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const auto stop = [&](int sig) {
-    spdlog::info("received {}", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+    spdlog::info("received {}", pace::TerminationSignals::Name(sig));
     (*server)->Shutdown();
     return 0;
   };
@@ -150,11 +145,7 @@ int main(int argc, char** argv) {
       (*server)->Shutdown();
       return 3;
     }
-    const timespec no_wait{0, 0};
-    const int sig = sigtimedwait(&signals, nullptr, &no_wait);
-    if (sig == SIGTERM || sig == SIGINT) return stop(sig);
+    if (const int sig = signals.Poll(); sig != 0) return stop(sig);
   }
-  int sig = 0;
-  sigwait(&signals, &sig);
-  return stop(sig);
+  return stop(signals.Wait());
 }
