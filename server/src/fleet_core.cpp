@@ -232,10 +232,15 @@ FleetEffects FleetCore::Observe(const std::string& robot_id, const RobotTelemetr
     // Travel since the note's mark (after a failover, the previous holder's), else since the previous
     // observation; a robot whose odometry restarted (lower value) counts as 0. The mark is set before the
     // step, so a stored note holds travelled_m and the odometry it corresponds to.
-    const std::optional<double> from = n.note.odometry_mark_m ? n.note.odometry_mark_m : previous;
+    const bool unmarked = !n.note.odometry_mark_m;
+    const uint64_t revision = n.note.revision;
+    const std::optional<double> from = unmarked ? previous : n.note.odometry_mark_m;
     const double travel = from ? std::max(0.0, t.odometry_m - *from) : 0.0;
     n.note.odometry_mark_m = t.odometry_m;
     push |= StepNote(&n.note, {NoteInput::Kind::kTravel, now, travel, ""}, &fx);
+    // The first mark of a note issued where the odometry was unknown is stored at once: a replica that
+    // takes the robot over ages the note from it (a later store may not be written before a crash).
+    if (unmarked && n.note.revision == revision) Changed(&n.note, &fx);
   }
   if (push) PushLocked(*r, &fx);
   for (const Note& n : r->notes) {
@@ -469,12 +474,21 @@ FleetEffects FleetCore::Adopt(const std::string& robot_id, std::vector<TrackedNo
     if (n.robot_id != robot_id || !IsActive(n.state)) continue;
     auto same = std::find_if(r->notes.begin(), r->notes.end(),
                              [&](const Note& o) { return o.note.instruction_id == n.instruction_id; });
+    TrackedNote* adopted = nullptr;
     if (same == r->notes.end()) {
       r->notes.push_back(Note{std::move(n), /*committed=*/true});
-      changed = true;
+      adopted = &r->notes.back().note;
     } else if (same->committed && n.revision > same->note.revision) {
       same->note = std::move(n);
-      changed = true;
+      adopted = &same->note;
+    }
+    if (adopted == nullptr) continue;
+    changed = true;
+    // Issued through a replica that did not know the robot's odometry: its distances refer to where the
+    // robot is now, and that mark is stored so the next holder can age it after a failover.
+    if (!adopted->odometry_mark_m && r->odometry_m) {
+      adopted->odometry_mark_m = r->odometry_m;
+      Changed(adopted, &fx);
     }
   }
   if (changed) {

@@ -402,6 +402,46 @@ TEST(FleetCoreTest, ThePendingLimitCountsTheLedgersNotesOnce) {
 // travelled at the robot's odometry 106 m; the robot, connected here for the first time, reports 110 m: it
 // drove 4 m since, so 20 - 6 - 4 = 10 m remain. Then 2 m more: 8 m. A note issued here starts at the odometry
 // of its issue: reserved at 112 m (after an observation at 112), observed at 115 m: 3 m travelled.
+// A note sent through a replica that does not hold the robot is reserved without an odometry mark (that
+// replica has no telemetry). The holder marks it with the odometry it knows when it adopts the note, or at
+// the robot's first observation, and stores that mark at once: a later failover ages the note from it even
+// when the holder's newer travel was not yet written.
+TEST(FleetCoreTest, ANoteAdoptedWithoutAMarkIsMarkedAndStoredByItsHolder) {
+  Log log;
+  FleetCore core({true, 8, 250.0}, {"r1", "r2"});
+  ASSERT_TRUE(core.Attach("r1", std::make_shared<FakeLink>("r1", &log), 0).ok());
+  ASSERT_TRUE(core.Attach("r2", std::make_shared<FakeLink>("r2", &log), 0).ok());
+  std::vector<Instruction> supervisor;
+  RobotTelemetry t;
+  t.odometry_m = 7.0;
+  core.Observe("r1", t, 1, &supervisor);
+
+  TrackedNote n = Note("n1", 20.0);
+  ASSERT_FALSE(n.odometry_mark_m);
+  const uint64_t revision = n.revision;
+  FleetEffects fx = core.Adopt("r1", {n}, std::nullopt);
+  ASSERT_EQ(fx.notes.size(), 1u) << "the mark is stored";
+  EXPECT_EQ(fx.notes[0].odometry_mark_m, 7.0);
+  EXPECT_EQ(fx.notes[0].revision, revision + 1);
+  t.odometry_m = 10.0;
+  core.Observe("r1", t, 2, &supervisor);
+  EXPECT_DOUBLE_EQ(core.Find("r1")->instructions[0].remaining_m, 17.0);  // 20 - (10 - 7)
+
+  // r2 has not reported yet: no mark to give; its first observation gives it, credits no travel, and
+  // stores it.
+  TrackedNote m = Note("n2", 20.0);
+  m.robot_id = "r2";
+  EXPECT_TRUE(core.Adopt("r2", {m}, std::nullopt).notes.empty());
+  t.odometry_m = 50.0;
+  fx = core.Observe("r2", t, 3, &supervisor);
+  ASSERT_EQ(fx.notes.size(), 1u);
+  EXPECT_EQ(fx.notes[0].odometry_mark_m, 50.0);
+  EXPECT_DOUBLE_EQ(core.Find("r2")->instructions[0].remaining_m, 20.0);
+  // A marked note is not stored again for travel that changes nothing.
+  t.odometry_m = 50.5;
+  EXPECT_TRUE(core.Observe("r2", t, 4, &supervisor).notes.empty());
+}
+
 TEST(FleetCoreTest, ATakenOverNoteAgesByTheOdometrySinceItsMark) {
   Log log;
   FleetCore core({true, 8, 250.0}, {"r1"});

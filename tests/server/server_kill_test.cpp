@@ -410,7 +410,18 @@ TEST(ServerKillTest, ReplicasSharingRedisDeliverNotesAndStopsWhereverTheRobotIs)
   // the 8 m A last stored.
   ASSERT_TRUE(back.Write(Observation(1, 38.5)));
   EXPECT_TRUE(back.WaitFor([](const v1::FleetMessage& m) { return HasRemaining(m, 2, 4.0); }))
-      << "the notes did not age by the odometry driven since A stored them";
+      << "the notes did not age by the odometry driven since A stored them; lists seen: " << [&] {
+           std::string seen;
+           back.Count([&](const v1::FleetMessage& m) {
+             if (!m.has_instructions()) return false;
+             seen += "[";
+             for (const auto& i : m.instructions().instructions())
+               seen += i.instruction_id() + " " + std::to_string(i.remaining_distance_m()) + "; ";
+             seen += "] ";
+             return true;
+           });
+           return seen;
+         }();
   EXPECT_TRUE(WaitForRobot(port_b, "r1",
                            [](const v1::RobotStatus& s) { return s.connected() && s.replica().empty(); }));
   std::string why;
