@@ -477,6 +477,24 @@ class NoteBuilder {
   }
 
   // Candidate notes for the token at i, in order of preference.
+  // The note of the nearest direction token before (Prev) or after (Next) token i; -1 when a token that
+  // `stops` comes first (tested after the direction check: no stop rule stops at a direction).
+  template <class Stops>
+  int PrevDirection(size_t i, Stops stops) const {
+    for (size_t k = i; k-- > 0;) {
+      if (tokens_[k].sem == Sem::kDirection) return NoteAt(k);
+      if (stops(k)) return -1;
+    }
+    return -1;
+  }
+  template <class Stops>
+  int NextDirection(size_t i, Stops stops) const {
+    for (size_t k = i + 1; k < tokens_.size(); ++k) {
+      if (tokens_[k].sem == Sem::kDirection) return NoteAt(k);
+      if (stops(k)) return -1;
+    }
+    return -1;
+  }
   int PrevInSegment(size_t i) const;
   int NextInSegment(size_t i) const;
   int DirectlyNext(size_t i) const;
@@ -498,66 +516,39 @@ class NoteBuilder {
 };
 
 int NoteBuilder::PrevInSegment(size_t i) const {
-  for (size_t k = i; k-- > 0;) {
-    if (IsBoundary(k)) return -1;
-    if (tokens_[k].sem == Sem::kDirection) return NoteAt(k);
-  }
-  return -1;
+  return PrevDirection(i, [&](size_t k) { return IsBoundary(k); });
 }
 
 int NoteBuilder::NextInSegment(size_t i) const {
-  for (size_t k = i + 1; k < tokens_.size(); ++k) {
-    if (IsBoundary(k)) return -1;
-    if (tokens_[k].sem == Sem::kDirection) return NoteAt(k);
-  }
-  return -1;
+  return NextDirection(i, [&](size_t k) { return IsBoundary(k); });
 }
 
 // The direction a pre-modifier qualifies: the next direction, reached over filler and other pre-modifiers
 // only ("the second sharp left", "caution hairpin right").
 int NoteBuilder::DirectlyNext(size_t i) const {
-  for (size_t k = i + 1; k < tokens_.size(); ++k) {
+  return NextDirection(i, [&](size_t k) {
     const Sem s = tokens_[k].sem;
-    if (s == Sem::kDirection) return NoteAt(k);
-    if (s != Sem::kFiller && s != Sem::kSeverity && s != Sem::kOrdinal && s != Sem::kCaution &&
-        s != Sem::kIgnored) {
-      return -1;
-    }
-  }
-  return -1;
+    return s != Sem::kFiller && s != Sem::kSeverity && s != Sem::kOrdinal && s != Sem::kCaution &&
+           s != Sem::kIgnored;
+  });
 }
 
 // The last note before i, crossing commas but not then / into.
 int NoteBuilder::PrevInClause(size_t i) const {
-  for (size_t k = i; k-- > 0;) {
-    if (IsClauseBoundary(k)) return -1;
-    if (tokens_[k].sem == Sem::kDirection) return NoteAt(k);
-  }
-  return -1;
+  return PrevDirection(i, [&](size_t k) { return IsClauseBoundary(k); });
 }
 
 int NoteBuilder::NextNote(size_t i) const {
-  for (size_t k = i + 1; k < tokens_.size(); ++k) {
-    if (tokens_[k].sem == Sem::kDirection) return NoteAt(k);
-  }
-  return -1;
+  return NextDirection(i, [](size_t) { return false; });
 }
 
 // A direction right next to i, over filler words only ("left 4", "4 left", "left turn 4").
 int NoteBuilder::AdjacentPrev(size_t i) const {
-  for (size_t k = i; k-- > 0;) {
-    if (tokens_[k].sem == Sem::kDirection) return NoteAt(k);
-    if (tokens_[k].sem != Sem::kFiller) return -1;
-  }
-  return -1;
+  return PrevDirection(i, [&](size_t k) { return tokens_[k].sem != Sem::kFiller; });
 }
 
 int NoteBuilder::AdjacentNext(size_t i) const {
-  for (size_t k = i + 1; k < tokens_.size(); ++k) {
-    if (tokens_[k].sem == Sem::kDirection) return NoteAt(k);
-    if (tokens_[k].sem != Sem::kFiller) return -1;
-  }
-  return -1;
+  return NextDirection(i, [&](size_t k) { return tokens_[k].sem != Sem::kFiller; });
 }
 
 Status NoteBuilder::PlaceSeverity(size_t i, int severity, const std::vector<int>& candidates) {

@@ -84,14 +84,8 @@ OccupancyGrid ComputeLevel2(const World& world, const Pose2D& pose, const Occupa
     const Scan s = internal::CastScanWithFan(world, fp.p, fan, lidar.max_range_m);
     internal::RasterizeScanWithFan(s, fan, pose, lidar, free_mask, occ_mask);
   }
-  std::vector<int8_t>& out = level2.mutable_cells();
-  for (size_t i = 0; i < cells && i < out.size(); ++i) {
-    if (out[i] != kUnknown) continue;  // Level-2 contains Level-1 cell for cell
-    if (occ_mask[i])
-      out[i] = kOccupied;
-    else if (free_mask[i])
-      out[i] = kFree;
-  }
+  // Level-2 contains Level-1 cell for cell.
+  internal::PaintUnknownCells(free_mask, occ_mask, level2.mutable_cells());
   return level2;
 }
 

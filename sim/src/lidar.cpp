@@ -122,13 +122,7 @@ OccupancyGrid SimulateLevel1(const World& world, const Pose2D& pose, const Lidar
   const Scan scan = internal::CastScanWithFan(world, pose.position(), fan, config.max_range_m);
   std::vector<uint8_t> free_mask(static_cast<size_t>(w) * w, 0), occ_mask(static_cast<size_t>(w) * w, 0);
   internal::RasterizeScanWithFan(scan, fan, pose, config, free_mask, occ_mask);
-  std::vector<int8_t>& cells = grid.mutable_cells();
-  for (size_t i = 0; i < cells.size(); ++i) {
-    if (occ_mask[i])
-      cells[i] = kOccupied;
-    else if (free_mask[i])
-      cells[i] = kFree;
-  }
+  internal::PaintUnknownCells(free_mask, occ_mask, grid.mutable_cells());  // every cell is unknown so far
   return grid;
 }
 

@@ -1,5 +1,7 @@
 #include "raster.h"
 
+#include "pace/core/grid.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -146,6 +148,19 @@ bool ClipSegmentToDisc(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const
   *t0 = lo;
   *t1 = hi;
   return true;
+}
+
+void PaintUnknownCells(const std::vector<uint8_t>& free_mask, const std::vector<uint8_t>& occ_mask,
+                       std::vector<int8_t>& cells) {
+  const size_t n = std::min({cells.size(), free_mask.size(), occ_mask.size()});
+  for (size_t i = 0; i < n; ++i) {
+    if (cells[i] != kUnknown) continue;
+    if (occ_mask[i]) {
+      cells[i] = kOccupied;
+    } else if (free_mask[i]) {
+      cells[i] = kFree;
+    }
+  }
 }
 
 }  // namespace pace::sim::internal

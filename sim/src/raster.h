@@ -42,4 +42,9 @@ void MarkSegment(Eigen::Vector2d a, Eigen::Vector2d b, int width, int height, st
 bool ClipSegmentToDisc(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c, double r,
                        double* t0, double* t1);
 
+// Writes scan masks into the grid cells that are still unknown: occupied where occ_mask is set, else free
+// where free_mask is set (a wall wins over free space; known cells keep their value).
+void PaintUnknownCells(const std::vector<uint8_t>& free_mask, const std::vector<uint8_t>& occ_mask,
+                       std::vector<int8_t>& cells);
+
 }  // namespace pace::sim::internal
