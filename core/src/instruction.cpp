@@ -58,6 +58,22 @@ const char* DistanceBinName(DistanceBin b) {
   return "invalid";
 }
 
+std::optional<Direction> DirectionFromName(std::string_view name) {
+  for (const Direction d :
+       {Direction::kStraight, Direction::kLeft, Direction::kRight, Direction::kUnspecified}) {
+    if (name == DirectionName(d)) return d;
+  }
+  return std::nullopt;
+}
+
+std::optional<DistanceBin> DistanceBinFromName(std::string_view name) {
+  for (const DistanceBin b :
+       {DistanceBin::kShort, DistanceBin::kMedium, DistanceBin::kLong, DistanceBin::kUnspecified}) {
+    if (name == DistanceBinName(b)) return b;
+  }
+  return std::nullopt;
+}
+
 namespace {
 bool KnownDirection(Direction d) {
   const int v = static_cast<int>(d);

@@ -130,14 +130,10 @@ StatusOr<Instruction> ReadInstruction(const json& obj) {
   if (dir == obj.end() || !dir->is_string())
     return Bad("\"direction\" must be \"left\", \"right\" or \"straight\"");
   const std::string d = dir->get<std::string>();
-  if (d == "left")
-    in.direction = Direction::kLeft;
-  else if (d == "right")
-    in.direction = Direction::kRight;
-  else if (d == "straight")
-    in.direction = Direction::kStraight;
-  else
+  const std::optional<Direction> direction = DirectionFromName(d);
+  if (!direction || *direction == Direction::kUnspecified)
     return Bad("\"direction\" \"" + d + "\" must be \"left\", \"right\" or \"straight\"");
+  in.direction = *direction;
   PACE_RETURN_IF_ERROR(ReadSeverity(obj, "severity", 1, &in.severity, /*required=*/true));
   PACE_RETURN_IF_ERROR(ReadSeverity(obj, "tightens_to", 0, &in.tightens_to, false));
   PACE_RETURN_IF_ERROR(ReadSeverity(obj, "opens_to", 0, &in.opens_to, false));
@@ -154,16 +150,9 @@ StatusOr<Instruction> ReadInstruction(const json& obj) {
   if (const auto b = obj.find("distance_bin"); b != obj.end()) {
     if (!b->is_string()) return Bad("\"distance_bin\" must be a string");
     const std::string s = b->get<std::string>();
-    if (s == "short")
-      in.distance = DistanceBin::kShort;
-    else if (s == "medium")
-      in.distance = DistanceBin::kMedium;
-    else if (s == "long")
-      in.distance = DistanceBin::kLong;
-    else if (s == "unspecified")
-      in.distance = DistanceBin::kUnspecified;
-    else
-      return Bad("\"distance_bin\" \"" + s + "\" must be short, medium, long or unspecified");
+    const std::optional<DistanceBin> bin = DistanceBinFromName(s);
+    if (!bin) return Bad("\"distance_bin\" \"" + s + "\" must be short, medium, long or unspecified");
+    in.distance = *bin;
   }
   if (in.distance_m && in.distance == DistanceBin::kUnspecified)
     in.distance = DistanceBinFromMeters(*in.distance_m);

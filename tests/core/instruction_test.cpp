@@ -103,5 +103,20 @@ TEST(InstructionTest, ListValidationNamesTheIndexAndTheLimit) {
 
 TEST(InstructionTest, ToStringIsReadable) { EXPECT_EQ(ToString(SharpRightIn5()), "right 2 medium (5 m)"); }
 
+TEST(InstructionTest, NamesReadBackToTheirValues) {
+  for (const Direction d :
+       {Direction::kStraight, Direction::kLeft, Direction::kRight, Direction::kUnspecified}) {
+    EXPECT_EQ(DirectionFromName(DirectionName(d)), d) << DirectionName(d);
+  }
+  for (const DistanceBin b :
+       {DistanceBin::kShort, DistanceBin::kMedium, DistanceBin::kLong, DistanceBin::kUnspecified}) {
+    EXPECT_EQ(DistanceBinFromName(DistanceBinName(b)), b) << DistanceBinName(b);
+  }
+  EXPECT_FALSE(DirectionFromName("Left")) << "case-sensitive";
+  EXPECT_FALSE(DirectionFromName("invalid"));
+  EXPECT_FALSE(DistanceBinFromName(""));
+  EXPECT_FALSE(DistanceBinFromName("near"));
+}
+
 }  // namespace
 }  // namespace pace

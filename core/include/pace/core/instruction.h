@@ -19,6 +19,7 @@
 
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "pace/core/status.h"
@@ -60,6 +61,9 @@ DistanceBin DistanceBinFromMeters(double meters);
 
 const char* DirectionName(Direction d);      // "straight", "left", "right", "unspecified"
 const char* DistanceBinName(DistanceBin b);  // "short", "medium", "long", "unspecified"
+// The inverses: the value with that name, nullopt for any other text (case-sensitive).
+std::optional<Direction> DirectionFromName(std::string_view name);
+std::optional<DistanceBin> DistanceBinFromName(std::string_view name);
 
 // Checks enum values are known, severity (and tightens_to / opens_to) in 0..6, distance_m finite and >= 0
 // and consistent with the bin when both are given. With `require_complete`, direction, severity and
