@@ -184,6 +184,9 @@ StatusOr<FleetEffects> FleetCore::Attach(const std::string& robot_id, std::share
   }
   r->link = link;
   r->last_seen_ns = now;
+  // A new stream's odometry is unknown until it reports: the robot may have driven while held by another
+  // replica or offline, or restarted. Notes issued or adopted before then are marked at its first report.
+  r->odometry_m.reset();
   if (r->estop.engaged) {
     LinkCall c;
     c.kind = LinkCall::Kind::kEmergencyStop;
@@ -207,6 +210,7 @@ FleetEffects FleetCore::Detach(const std::string& robot_id, const RobotLink* lin
   if (r == nullptr || r->link.get() != link) return fx;  // already superseded
   fx.released.push_back(std::move(r->link));             // may be the link's last reference
   r->link = nullptr;
+  r->odometry_m.reset();  // unknown until the next stream reports (see Attach)
   fx.events.push_back(Event(FleetEventType::kDisconnected, robot_id, "", UnixNowNs(),
                             why.empty() ? "disconnected" : "disconnected: " + why));
   return fx;
@@ -484,8 +488,9 @@ FleetEffects FleetCore::Adopt(const std::string& robot_id, std::vector<TrackedNo
     }
     if (adopted == nullptr) continue;
     changed = true;
-    // Issued through a replica that did not know the robot's odometry: its distances refer to where the
-    // robot is now, and that mark is stored so the next holder can age it after a failover.
+    // Issued where the robot's odometry was unknown (through another replica, or while it was offline):
+    // its distances refer to where the robot is now, and that mark is stored so that the next holder can
+    // age it after a failover.
     if (!adopted->odometry_mark_m && r->odometry_m) {
       adopted->odometry_mark_m = r->odometry_m;
       Changed(adopted, &fx);

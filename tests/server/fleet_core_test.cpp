@@ -442,6 +442,40 @@ TEST(FleetCoreTest, ANoteAdoptedWithoutAMarkIsMarkedAndStoredByItsHolder) {
   EXPECT_TRUE(core.Observe("r2", t, 4, &supervisor).notes.empty());
 }
 
+// A robot's odometry is forgotten when its stream goes: it may drive elsewhere (another replica, offline)
+// before it comes back, so a note issued or adopted meanwhile is marked at its next report, not with the
+// stale value (which would credit all the driving in between, 200 m here, and retire a 20 m note at once).
+TEST(FleetCoreTest, ANoteIssuedWhileTheRobotIsAwayIsMarkedAtItsNextReport) {
+  Log log;
+  FleetCore core({true, 8, 250.0}, {"r1"});
+  auto first = std::make_shared<FakeLink>("r1", &log);
+  ASSERT_TRUE(core.Attach("r1", first, 0).ok());
+  std::vector<Instruction> supervisor;
+  RobotTelemetry t;
+  t.odometry_m = 100.0;
+  core.Observe("r1", t, 1, &supervisor);
+  core.Detach("r1", first.get(), "gone");
+
+  FleetEffects fx;
+  std::vector<NoteResult> res =
+      core.Reserve("n1", {"r1"}, {Turn(Direction::kRight, 2, 20.0)}, 2, 1'000'000'000, {}, "", &fx);
+  ASSERT_TRUE(res[0].reserved);
+  EXPECT_FALSE(res[0].reserved->odometry_mark_m) << "the robot's odometry is not known while it is away";
+  core.Commit("n1", "r1", Status::Ok(), "", 3);
+
+  ASSERT_TRUE(core.Attach("r1", std::make_shared<FakeLink>("r1", &log), 4).ok());
+  EXPECT_TRUE(core.Adopt("r1", {Note("n2", 20.0)}, std::nullopt).notes.empty()) << "nothing to mark yet";
+  t.odometry_m = 300.0;
+  core.Observe("r1", t, 5, &supervisor);
+  const std::vector<ActiveInstruction> all = core.Find("r1")->instructions;
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_DOUBLE_EQ(all[0].remaining_m, 20.0);
+  EXPECT_DOUBLE_EQ(all[1].remaining_m, 20.0);
+  t.odometry_m = 303.0;
+  core.Observe("r1", t, 6, &supervisor);
+  EXPECT_DOUBLE_EQ(core.Find("r1")->instructions[0].remaining_m, 17.0);
+}
+
 TEST(FleetCoreTest, ATakenOverNoteAgesByTheOdometrySinceItsMark) {
   Log log;
   FleetCore core({true, 8, 250.0}, {"r1"});
