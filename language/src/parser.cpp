@@ -476,7 +476,6 @@ class NoteBuilder {
     return -1;
   }
 
-  // Candidate notes for the token at i, in order of preference.
   // The note of the nearest direction token before (Prev) or after (Next) token i; -1 when a token that
   // `stops` comes first (tested after the direction check: no stop rule stops at a direction).
   template <class Stops>
@@ -495,6 +494,7 @@ class NoteBuilder {
     }
     return -1;
   }
+  // Candidate notes for the token at i, in order of preference.
   int PrevInSegment(size_t i) const;
   int NextInSegment(size_t i) const;
   int DirectlyNext(size_t i) const;

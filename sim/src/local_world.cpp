@@ -29,6 +29,11 @@ class Box {
   bool Inside(const Eigen::Vector2d& p) const {
     return p.x() > lo_.x() && p.x() < hi_.x() && p.y() > lo_.y() && p.y() < hi_.y();
   }
+  bool NearCorner(const Eigen::Vector2d& p, double tol) const {
+    return (std::fabs(p.x() - lo_.x()) <= tol || std::fabs(p.x() - hi_.x()) <= tol) &&
+           (std::fabs(p.y() - lo_.y()) <= tol || std::fabs(p.y() - hi_.y()) <= tol);
+  }
+  // Near the lines through the sides (anywhere along them).
   bool NearSide(const Eigen::Vector2d& p, double tol) const {
     return std::fabs(p.x() - lo_.x()) <= tol || std::fabs(p.x() - hi_.x()) <= tol ||
            std::fabs(p.y() - lo_.y()) <= tol || std::fabs(p.y() - hi_.y()) <= tol;
@@ -96,7 +101,8 @@ class Box {
 enum class Crossing { kNone, kChains, kBroken };
 
 // Cuts one ring (world edges [begin, end)) into the chains inside the box.
-Crossing ChainsOfRing(const World& world, int begin, int end, const Box& box, std::vector<Chain>* chains) {
+Crossing ChainsOfRing(const World& world, int begin, int end, const Box& box, double tolerance,
+                      std::vector<Chain>* chains) {
   const std::vector<Edge>& edges = world.edges();
   const int n = end - begin;
   struct Cut {
@@ -117,11 +123,14 @@ Crossing ChainsOfRing(const World& world, int begin, int end, const Box& box, st
     if (!ai) {
       c.entry = true;
       c.in = e.a + t0 * d;
+      // Which side a crossing at a corner lies on is down to rounding: the caller moves the box instead.
+      if (box.NearCorner(c.in, tolerance)) return Crossing::kBroken;
       if (first_entry < 0) first_entry = j;
     }
     if (!bi) {
       c.exit = true;
       c.out = e.a + t1 * d;
+      if (box.NearCorner(c.out, tolerance)) return Crossing::kBroken;
     }
   }
   if (first_entry < 0) return Crossing::kNone;
@@ -151,11 +160,11 @@ Crossing ChainsOfRing(const World& world, int begin, int end, const Box& box, st
 
 }  // namespace
 
-std::optional<LocalWorld> ClipWorldToBox(const World& world, const Eigen::Vector2d& center, double half,
-                                         double tolerance) {
+std::optional<LocalWorld> ClipWorldToBox(const World& world, const Eigen::Vector2d& viewpoint,
+                                         const Eigen::Vector2d& center, double half, double tolerance) {
   const std::vector<Edge>& edges = world.edges();
   const Box box(center, half);
-  if (!world.Contains(center)) return std::nullopt;
+  if (!world.Contains(viewpoint) || !box.Inside(viewpoint)) return std::nullopt;
   for (const Edge& e : edges) {
     if (box.NearSide(e.a, tolerance)) return std::nullopt;
   }
@@ -171,7 +180,7 @@ std::optional<LocalWorld> ClipWorldToBox(const World& world, const Eigen::Vector
     if (all_inside) {
       whole_rings.emplace_back(begin, end);
     } else {
-      const Crossing c = ChainsOfRing(world, begin, end, box, &chains);
+      const Crossing c = ChainsOfRing(world, begin, end, box, tolerance, &chains);
       if (c == Crossing::kBroken) return std::nullopt;
       // Outside the box without crossing it: the outer ring then encloses the box (the centre is free); a
       // hole lies apart from it.
@@ -252,7 +261,7 @@ std::optional<LocalWorld> ClipWorldToBox(const World& world, const Eigen::Vector
   Ring outer;
   std::vector<int> ids;
   for (size_t i = 0; i < loops.size(); ++i) {
-    if (PointInRing(loops[i], center)) {
+    if (PointInRing(loops[i], viewpoint)) {
       outer = loops[i];
       ids = loop_edges[i];
       break;

@@ -241,11 +241,13 @@ VisibilityPolygon ComputeVisibilityWithin(const World& world, const Eigen::Vecto
   if (world.num_vertices() <= kCutAbove || box_holds_world || !(radius > 0.0)) {
     return ComputeVisibility(world, q);
   }
-  // The box's half side exceeds the radius, so its sides lie outside the disc; a few sizes are tried in case
-  // a map vertex sits on a side (grid-traced maps put their vertices on a lattice).
+  // The box's half side exceeds the radius by at least 0.13 m, so its sides lie outside the disc. When a
+  // map vertex sits on a side line (grid-traced maps put their vertices on a lattice) or a wall runs through
+  // a corner, the box grows and moves off centre by a few millimetres and is tried again.
   for (int attempt = 0; attempt < 4; ++attempt) {
     const double half = radius * 1.02 + 0.05 + 0.0137 * attempt;
-    std::optional<internal::LocalWorld> local = internal::ClipWorldToBox(world, q, half);
+    const Eigen::Vector2d center = q + attempt * Eigen::Vector2d(0.0071, -0.0043);
+    std::optional<internal::LocalWorld> local = internal::ClipWorldToBox(world, q, center, half);
     if (!local) continue;
     VisibilityPolygon poly = ComputeVisibility(local->world, q);
     for (VisibilityVertex& v : poly.vertices_) {

@@ -129,6 +129,20 @@ TEST(VisibilityWithinTest, OnePillarInRangeIsSeenAsInTheWholeWorld) {
   EXPECT_TRUE(ExpectSameInsideTheDisc(w, {16, 20}));
 }
 
+TEST(VisibilityWithinTest, AWallThroughTheBoxCornerMovesTheBox) {
+  // From q = (14, 15) with a 4 m range the first box has half side 1.02 * 4 + 0.05 = 4.13 m, so its corner is
+  // (18.13, 19.13). The triangle's edge from (17.13, 18.13) to (19.13, 20.13) runs through that corner: which
+  // side it leaves by is down to rounding, so that box is refused. A box only grown would keep its corner on
+  // the same diagonal (y = x + 1); the next one is also moved off centre, off that line.
+  const World hall = PillarHall(100, 10, 0.0);
+  std::vector<Ring> holes = hall.holes();
+  holes.push_back({{17.13, 18.13}, {19.13, 18.13}, {19.13, 20.13}});
+  const StatusOr<World> w = World::Create(hall.outer(), holes, "corner");
+  ASSERT_TRUE(w.ok()) << w.status().message();
+  EXPECT_TRUE(ExpectSameInsideTheDisc(*w, {14, 15}));
+  ExpectScanEqualsRayCasts(*w, {14, 15});
+}
+
 TEST(VisibilityWithinTest, PillarHallMatchesTheWholeWorld) {
   for (const double turn : {0.0, 0.3}) {
     const World w = PillarHall(40, 2.5, turn);

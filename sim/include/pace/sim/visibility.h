@@ -58,14 +58,6 @@ class VisibilityPolygon {
 
  private:
   friend VisibilityPolygon ComputeVisibility(const World& world, const Eigen::Vector2d& origin);
-
-  // The same polygon inside the disc of `radius` around `origin` (the LiDAR's range): equal ranges, walls and
-  // windows there. Large worlds (imported SLAM maps with thousands of wall edges) are first cut to a box just
-  // round the disc, so the cost depends on the walls in range, not on the size of the map. Outside the disc
-  // the boundary may follow that box instead of the world: those pieces carry edge_to_next == kBeyondRange
-  // and lie farther than `radius` from the origin. Small worlds, and any cut that would not be exact (a
-  // vertex on the box), take the whole world.
-  VisibilityPolygon ComputeVisibilityWithin(const World& world, const Eigen::Vector2d& origin, double radius);
   friend VisibilityPolygon ComputeVisibilityWithin(const World& world, const Eigen::Vector2d& origin,
                                                    double radius);
   Eigen::Vector2d origin_{0, 0};
@@ -76,11 +68,12 @@ class VisibilityPolygon {
 VisibilityPolygon ComputeVisibility(const World& world, const Eigen::Vector2d& origin);
 
 // The same polygon inside the disc of `radius` around `origin` (the LiDAR's range): equal ranges, walls and
-// windows there. Large worlds (imported SLAM maps with thousands of wall edges) are first cut to a box just
-// round the disc, so the cost depends on the walls in range, not on the size of the map. Outside the disc
-// the boundary may follow that box instead of the world: those pieces carry edge_to_next == kBeyondRange and
-// lie farther than `radius` from the origin. Small worlds, and any cut that would not be exact (a vertex on
-// the box), take the whole world.
+// windows there, up to rounding (a wall cut by the box ends at a computed crossing point). Large worlds
+// (imported SLAM maps with thousands of wall edges) are first cut to a box just round the disc, so the cost
+// depends on the walls in range, not on the size of the map. Outside the disc the boundary may follow that
+// box instead of the world: those pieces carry edge_to_next == kBeyondRange and lie farther than `radius`
+// from the origin. Small worlds, and any cut that would not be exact (a vertex on the box), take the whole
+// world.
 VisibilityPolygon ComputeVisibilityWithin(const World& world, const Eigen::Vector2d& origin, double radius);
 
 // Distance along the ray from the origin at `angle` to the line through vertices k and k+1 of `poly`
