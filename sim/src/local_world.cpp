@@ -33,10 +33,12 @@ class Box {
     return (std::fabs(p.x() - lo_.x()) <= tol || std::fabs(p.x() - hi_.x()) <= tol) &&
            (std::fabs(p.y() - lo_.y()) <= tol || std::fabs(p.y() - hi_.y()) <= tol);
   }
-  // Near the lines through the sides (anywhere along them).
+  // Near one of the box's four sides (a vertex far off along a side's line does not matter).
   bool NearSide(const Eigen::Vector2d& p, double tol) const {
-    return std::fabs(p.x() - lo_.x()) <= tol || std::fabs(p.x() - hi_.x()) <= tol ||
-           std::fabs(p.y() - lo_.y()) <= tol || std::fabs(p.y() - hi_.y()) <= tol;
+    const bool in_x = p.x() >= lo_.x() - tol && p.x() <= hi_.x() + tol;
+    const bool in_y = p.y() >= lo_.y() - tol && p.y() <= hi_.y() + tol;
+    return (in_y && (std::fabs(p.x() - lo_.x()) <= tol || std::fabs(p.x() - hi_.x()) <= tol)) ||
+           (in_x && (std::fabs(p.y() - lo_.y()) <= tol || std::fabs(p.y() - hi_.y()) <= tol));
   }
   // Liang-Barsky: the parameter interval [t0, t1] of a + t (b - a), t in [0, 1], inside the box.
   bool Clip(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double* t0, double* t1) const {

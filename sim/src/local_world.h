@@ -28,7 +28,7 @@ struct LocalWorld {
 
 // The connected part of (free space of `world`) intersected with the open box center +- half that contains
 // `viewpoint`. nullopt when it cannot be built exactly: `viewpoint` not in free space or not in the box, a
-// world vertex within `tolerance` of the lines of the box's sides or a wall crossing within `tolerance` of a
+// world vertex within `tolerance` of the box's sides or a wall crossing within `tolerance` of a
 // corner (the caller moves the box), or crossings that do not alternate entry and exit along the box. The
 // caller then falls back to the whole world.
 std::optional<LocalWorld> ClipWorldToBox(const World& world, const Eigen::Vector2d& viewpoint,
