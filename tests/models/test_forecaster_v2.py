@@ -254,5 +254,30 @@ class ExportedHeatmapTest(unittest.TestCase):
         np.testing.assert_allclose(served.numpy(), soft.numpy(), rtol=1e-4, atol=1e-9)
 
 
+class RecalibrateBatchNormTest(unittest.TestCase):
+    """recalibrate_bn.recalibrate on two BatchNorm layers in a row (no affine parameters), inputs x = [1, 2, 3]
+    and [5, 7, 9] in two batches. By hand: stage 1's running mean is the mean of the batch means,
+    (2 + 7) / 2 = 4.5, its variance the mean of the unbiased batch variances, (1 + 4) / 2 = 2.5. Stage 2 sees
+    stage 1 in eval mode, (x - 4.5) / s with s^2 = 2.5 + eps: batch means -2.5 / s and 2.5 / s, variances
+    1 / s^2 and 4 / s^2, so mean 0 and variance 2.5 / s^2 ~ 1.0. Had stage 1 run in train mode (both at
+    once), stage 2 would see each batch normalised by its own statistics, [-1, 0, 1] / sqrt(2/3) and
+    [-2, 0, 2] / sqrt(8/3), variance 1.5 in both: the order matters and is pinned here."""
+
+    def test_statistics_by_hand(self):
+        import torch.nn as nn
+        from pace_models import recalibrate_bn
+        bn1, bn2 = nn.BatchNorm1d(1, affine=False), nn.BatchNorm1d(1, affine=False)
+        model = nn.Sequential(bn1, bn2)
+        batches = [(torch.tensor([[1.0], [2.0], [3.0]]),), (torch.tensor([[5.0], [7.0], [9.0]]),)]
+        self.assertEqual(recalibrate_bn.recalibrate(model, [bn1, bn2], lambda: iter(batches)), [2, 2])
+        eps = bn1.eps
+        self.assertAlmostEqual(float(bn1.running_mean), 4.5, places=6)
+        self.assertAlmostEqual(float(bn1.running_var), 2.5, places=6)
+        self.assertAlmostEqual(float(bn2.running_mean), 0.0, places=6)
+        self.assertAlmostEqual(float(bn2.running_var), 2.5 / (2.5 + eps), places=6)
+        self.assertFalse(model.training or bn1.training or bn2.training)
+        self.assertEqual((bn1.momentum, bn2.momentum), (0.1, 0.1))
+
+
 if __name__ == "__main__":
     unittest.main()

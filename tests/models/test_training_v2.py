@@ -18,7 +18,7 @@ import unittest
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "models"))
 
-from pace_models import eval_forecast, export, plot_curves, subgoal, train  # noqa: E402
+from pace_models import eval_forecast, export, plot_curves, recalibrate_bn, subgoal, train  # noqa: E402
 
 
 def curve_rows(run):
@@ -116,6 +116,40 @@ class TrainingV2Test(unittest.TestCase):
         torch.save({"model": a, "config": {"name": "other"}}, bad)
         with self.assertRaises(SystemExit):
             train.main(self.common(self.fresh_run("init-bad"), "mse") + ["--max-steps", "1", "--init-from", bad])
+
+    def test_recalibrated_batchnorm_keeps_the_weights_and_the_loss(self):
+        """recalibrate_bn changes only BatchNorm's running statistics (every other tensor bit for bit), is
+        deterministic for a seed, keeps the source's subgoal loss, and the export loads its output."""
+        import torch
+        src = self.fresh_run("bn-src")
+        self.assertEqual(train.main(self.common(src, "focal") + ["--max-steps", "2"]), 0)
+        outs = [os.path.join(self.work, f"bn-{i}.pt") for i in range(2)]
+        for out in outs:
+            self.assertEqual(recalibrate_bn.main(["--checkpoint", os.path.join(src, "last.pt"), "--data", self.data,
+                                                  "--out", out, "--samples", "4", "--batch-size", "2",
+                                                  "--val-samples", "2", "--threads", "2"]), 0)
+        a = torch.load(os.path.join(src, "last.pt"))["model"]
+        b, c = (torch.load(o) for o in outs)
+        self.assertEqual(a.keys(), b["model"].keys())
+        stats = [k for k in a if "running_" in k]
+        self.assertGreater(len(stats), 10)
+        for k in a:
+            if "running_" in k:
+                self.assertTrue(torch.equal(b["model"][k], c["model"][k]), k)  # same seed, same statistics
+            elif "num_batches_tracked" not in k:
+                self.assertTrue(torch.equal(a[k], b["model"][k]), k)
+        self.assertTrue(any(not torch.equal(a[k], b["model"][k]) for k in stats))
+        self.assertEqual(b["args"]["subgoal_loss"], "focal")
+        self.assertEqual(b["bn_recalibration"]["samples"], 4)
+        self.assertIn("val_free_iou_forecast", b["bn_recalibration"]["validation_after"])
+        # What the export reads (export.export itself is exercised above; a 2-step model's class margins are
+        # too thin for its bf16 agreement check to be meaningful here).
+        model, cfg, ck = export.load_model(outs[0])
+        self.assertFalse(model.training)
+        self.assertEqual(export._run_args(outs[0], ck)["subgoal_loss"], "focal")
+        with self.assertRaises(SystemExit):  # more records than the split has
+            recalibrate_bn.main(["--checkpoint", os.path.join(src, "last.pt"), "--data", self.data,
+                                 "--out", outs[1], "--samples", "100000"])
 
 
 if __name__ == "__main__":
