@@ -49,6 +49,10 @@ std::vector<RobotPreset> MakePresets() {
     p.model.accel_max_mps2 = 3.0;
     p.model.decel_max_mps2 = 3.0;
     p.model.alpha_max_rps2 = 3.5;
+    // One cell, as the cars: with half a cell it grazed thin wall tips at every speed, ground truth
+    // included (bench/results/nav-diff-drive-margin: 80 episodes a speed, (b) 76 / 74 / 69 of 80 at
+    // 2 / 3 / 4 m/s with half a cell, 79 / 78 / 77 with one).
+    p.lethal_margin_cells = 1.0;
     // It stops within 1.5 m at 3 m/s and turns in place: knowing the map never slowed it (planner/README.md,
     // "Collisions the robot can still avoid"), and the scan cost it an episode and a fleet-demo robot.
     p.avoidable_after_steps = 0;
