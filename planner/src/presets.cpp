@@ -17,7 +17,6 @@ std::vector<RobotPreset> MakePresets() {
     p.model.v_max_mps = 2.5;
     p.noise.std_v = 0.5;
     p.noise.std_omega = 0.1;  // steering angle, rad (the authors' u_std [0.5, 0.1])
-    p.lethal_margin_cells = 1.0;
     p.stall_free_horizon_steps = 0;
     p.source =
         "the paper authors' simulation: kinematic bicycle, wheelbase 0.32 m, |delta| <= 0.524 rad, "
@@ -34,7 +33,6 @@ std::vector<RobotPreset> MakePresets() {
     p.model.decel_max_mps2 = 9.51;
     p.noise.std_v = 0.5;
     p.noise.std_omega = 0.1;
-    p.lethal_margin_cells = 1.0;
     p.goal_cost_factor = 10.0;
     p.source =
         "f1tenth_gym f110_env.py: wheelbase 0.33 m, |delta| <= 0.4189 rad, |d delta/dt| <= 3.2 rad/s, "
@@ -49,10 +47,6 @@ std::vector<RobotPreset> MakePresets() {
     p.model.accel_max_mps2 = 3.0;
     p.model.decel_max_mps2 = 3.0;
     p.model.alpha_max_rps2 = 3.5;
-    // One cell, as the cars: with half a cell it grazed thin wall tips at every speed, ground truth
-    // included (bench/results/nav-diff-drive-margin: 80 episodes a speed, (b) 76 / 74 / 69 of 80 at
-    // 2 / 3 / 4 m/s with half a cell, 79 / 78 / 77 with one).
-    p.lethal_margin_cells = 1.0;
     // It stops within 1.5 m at 3 m/s and turns in place: knowing the map never slowed it (planner/README.md,
     // "Collisions the robot can still avoid"), and the scan cost it an episode and a fleet-demo robot.
     p.avoidable_after_steps = 0;
@@ -65,6 +59,7 @@ std::vector<RobotPreset> MakePresets() {
     RobotPreset p;
     p.name = "ideal-unicycle";
     p.model = MotionModel::DiffDrive(2.0, 2.0);
+    p.lethal_margin_cells = kLidarLethalMarginCells;  // the first version's, for comparison
     p.avoidable_after_steps = 0;
     p.source = "unlimited unicycle (v 0..max, |omega| <= 2 rad/s, instant changes), for comparison";
     out.push_back(p);

@@ -192,6 +192,12 @@ TEST(RobotPresetTest, NamedPresetsCarryTheirSourcedLimits) {
   car.ApplyTo(pc, 3.0);
   EXPECT_EQ(pc.stall_free_horizon_steps, 0);
   EXPECT_DOUBLE_EQ(pc.goal_field.cost_factor, 1.0);
+  // Lethal margins the committed tables were measured with: one cell, half a cell for the first version's
+  // robot (bench/results/nav-diff-drive-margin).
+  for (const char* name : {"paper-car", "f1tenth", "diff-drive"}) {
+    EXPECT_DOUBLE_EQ(FindRobotPreset(name)->lethal_margin_cells, 1.0) << name;
+  }
+  EXPECT_DOUBLE_EQ(FindRobotPreset("ideal-unicycle")->lethal_margin_cells, kLidarLethalMarginCells);
   const StatusOr<RobotPreset> none = FindRobotPreset("tank");
   ASSERT_FALSE(none.ok());
   EXPECT_EQ(none.status().message(),

@@ -12,12 +12,12 @@
 //     surface crosses it, and there the worst case closes passages the robot fits through: worlds keep
 //     0.5 m of clearance (1 m passages) and a rasterised wall moves up to a cell inwards, so a 1 m passage
 //     can be lethal from wall to wall; Level-1-only runs timed out in such passages and in the narrow
-//     tips where goals lie (planner/README.md, "Costmap"). The robot client and the navigation
-//     evaluation therefore use kLidarLethalMarginCells, half a cell (0.35 m). Nav2's inflation layer uses
-//     no margin at all (lethal within the inscribed radius of occupied cell centres).
-//     Lethal cells are graded: cost 1 + (lethal distance - d) / lethal distance, so 1 at the disc's edge and
-//     2 on an occupied cell; any cost >= kLethalCost (1) is lethal. Why: a robot that stopped at the edge
-//     of the disc can find itself a little inside it after the next scan (a cell lookup is off by up to
+//     tips where goals lie (planner/README.md, "Costmap"). LidarCostmap() therefore uses
+//     kLidarLethalMarginCells, half a cell (0.35 m); the robot presets widen it to one cell (presets.h).
+//     Nav2's inflation layer uses no margin at all (lethal within the inscribed radius of occupied cell
+//     centres). Lethal cells are graded: cost 1 + (lethal distance - d) / lethal distance, so 1 at the disc's
+//     edge and 2 on an occupied cell; any cost >= kLethalCost (1) is lethal. Why: a robot that stopped at the
+//     edge of the disc can find itself a little inside it after the next scan (a cell lookup is off by up to
 //     half a diagonal), and then every rollout, standing still included, starts on a lethal cell. The
 //     planner then counts as a collision only a cost above the one the robot stands on
 //     (cost_terms.h, ObstacleTerm), so it backs away from the wall instead of giving up.

@@ -37,9 +37,11 @@ struct RobotPreset {
   MotionModel model;            // limits; v_max_mps is the default top speed
   NoiseConfig noise;            // std of (v, steer) for the planner
   double robot_radius_m = 0.3;  // collision disc
-  // Costmap lethal margin beyond the radius on LiDAR-built maps, in cells (costmap.h): the cars cut corners
-  // at speed and need one cell, the differential drives half of one (planner/README.md, "Robot presets").
-  double lethal_margin_cells = kLidarLethalMarginCells;
+  // Costmap lethal margin beyond the radius on LiDAR-built maps, in cells (costmap.h). One cell: with half
+  // of one (kLidarLethalMarginCells) the cars and diff-drive alike grazed thin wall tips, ground truth
+  // included (planner/README.md, "Robot presets"; bench/results/nav-diff-drive-margin). Only
+  // ideal-unicycle keeps half a cell, the first version's, so its tables stay comparable.
+  double lethal_margin_cells = 1.0;
   double actuation_delay_s = 0.0;  // the simulated robot's command delay (plant.h)
   int horizon_steps = 0;           // planner horizon at dt 0.1 (0: the planner's default, 100 = 10 s)
   // PlannerConfig::stall_free_horizon_steps: 1 s for a robot that can stop, turn in place or reverse (its
