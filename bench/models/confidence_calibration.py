@@ -54,7 +54,7 @@ def main(argv=None):
         torch.set_num_threads(args.threads)
     graph = torch.jit.load(os.path.join(args.model, "forecaster.ts"))
     split = dataset.Split(args.data, args.split)
-    idx = np.linspace(0, len(split) - 1, min(args.samples, len(split))).astype(np.int64)
+    idx = split.evenly_spaced(args.samples)
     nb = len(BINS) - 1
     counts = np.zeros((nb, 3))  # per bin: predicted free, truly free, truly occupied
     near = np.zeros(nb)

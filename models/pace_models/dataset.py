@@ -48,6 +48,12 @@ class Split:
     def __len__(self):
         return int(self.offsets[-1])
 
+    def evenly_spaced(self, max_samples):
+        """Up to max_samples flat indices evenly spaced over the split, the first and the last included: the
+        fixed subset pace-eval-forecast, the validation curves and the bench tools take."""
+        n = min(len(self), max_samples)
+        return np.linspace(0, len(self) - 1, n).astype(np.int64)
+
     def batch(self, indices):
         """Gathers samples by flat index into contiguous arrays (dict of name -> ndarray)."""
         indices = np.asarray(indices, dtype=np.int64)

@@ -196,8 +196,8 @@ def main(argv=None):
         return subgoal.soft_argmax_in_mode(subgoal.logits_from_heatmap(heatmap, activation),
                                            args.soft_argmax_radius)[0]
     split = dataset.Split(args.data, args.split)
-    n = min(len(split), args.max_samples)
-    idx = np.linspace(0, len(split) - 1, n).astype(np.int64)
+    idx = split.evenly_spaced(args.max_samples)
+    n = len(idx)
     gallery_idx = set(idx[np.linspace(0, n - 1, min(args.gallery, n)).astype(np.int64)].tolist())
     acc = {k: Accumulator(k) for k in ("level1-copy", "heuristic-subgoal", "model-null", "model")}
     t0 = time.time()

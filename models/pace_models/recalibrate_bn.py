@@ -21,6 +21,7 @@ before and after and stored in the output. The output is a checkpoint the export
 (`export.py --checkpoint OUT`): weights, config, the source's training arguments and this tool's settings.
 """
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -75,10 +76,7 @@ def training_batches(split, indices, batch_size, cond_dropout, seed, device):
         for s in range(0, len(indices), batch_size):
             b = split.batch(indices[s:s + batch_size])
             level1, _, enc = train.to_tensors(b, device)
-            if cond_dropout > 0:
-                keep = (torch.rand(enc.shape[0], generator=g) >= cond_dropout).float().to(device)
-                enc = enc * keep[:, None]
-            yield networks.one_hot_grid(level1), enc
+            yield networks.one_hot_grid(level1), train.drop_instructions(enc, cond_dropout, g)
     return gen
 
 
@@ -113,7 +111,7 @@ def main(argv=None):
     before = after = None
     if args.val_samples > 0:
         val = dataset.Split(args.data, "val")
-        before = train.evaluate(model, val, device, cfg, eval_args, torch.no_grad, args.val_samples)
+        before = train.evaluate(model, val, device, cfg, eval_args, contextlib.nullcontext, args.val_samples)
         model.eval()
         print("before", json.dumps({k: round(v, 4) for k, v in before.items()}), flush=True)
     t0 = time.time()
@@ -122,7 +120,7 @@ def main(argv=None):
     print(f"recalibrated {len(batchnorm_layers(model))} BatchNorm layers on {args.samples} records "
           f"({counts} batches) in {time.time() - t0:.0f} s", flush=True)
     if args.val_samples > 0:
-        after = train.evaluate(model, val, device, cfg, eval_args, torch.no_grad, args.val_samples)
+        after = train.evaluate(model, val, device, cfg, eval_args, contextlib.nullcontext, args.val_samples)
         model.eval()
         print("after", json.dumps({k: round(v, 4) for k, v in after.items()}), flush=True)
 

@@ -78,11 +78,18 @@ def subgoal_part_name(kind):
     return kind.replace("-", "_")
 
 
+def drop_instructions(enc, p, generator):
+    """Conditioning dropout: the null (all-zero) encoding for each sample with probability p, drawn from
+    generator (one uniform per sample; nothing drawn when p is 0)."""
+    if p <= 0:
+        return enc
+    keep = (torch.rand(enc.shape[0], generator=generator) >= p).float().to(enc.device)
+    return enc * keep[:, None]
+
+
 def losses(model, batch, device, cfg, args, generator, autocast):
     level1, level2, enc = to_tensors(batch, device)
-    if args.cond_dropout > 0:
-        keep = (torch.rand(enc.shape[0], generator=generator) >= args.cond_dropout).float().to(device)
-        enc = enc * keep[:, None]
+    enc = drop_instructions(enc, args.cond_dropout, generator)
     target_idx = level2 + 1
     with autocast():
         map_logits, heat_logits = model(networks.one_hot_grid(level1), enc)
@@ -97,8 +104,7 @@ def losses(model, batch, device, cfg, args, generator, autocast):
 
 def validation_indices(split, max_samples):
     """The fixed validation subset: max_samples records evenly spaced over the split, the same every time."""
-    n = min(len(split), max_samples)
-    return np.linspace(0, len(split) - 1, n).astype(np.int64)
+    return split.evenly_spaced(max_samples)
 
 
 @torch.no_grad()

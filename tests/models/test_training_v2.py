@@ -146,6 +146,9 @@ class TrainingV2Test(unittest.TestCase):
         # too thin for its bf16 agreement check to be meaningful here).
         model, cfg, ck = export.load_model(outs[0])
         self.assertFalse(model.training)
+        loaded = model.state_dict()
+        for k in stats:  # the export serves the re-estimated statistics, not the source's
+            self.assertTrue(torch.equal(loaded[k], b["model"][k].float()), k)
         self.assertEqual(export._run_args(outs[0], ck)["subgoal_loss"], "focal")
         with self.assertRaises(SystemExit):  # more records than the split has
             recalibrate_bn.main(["--checkpoint", os.path.join(src, "last.pt"), "--data", self.data,
