@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   pace::nav::EvalConfig config;
   std::string start, goal, model_dir, server;
   int forecast_batch = 8;
+  std::string precision = "auto";
   bool no_progress = false;
   CLI::App app{
       "pace-eval-nav: success rates of Level-1-only and forecast-assisted navigation (paper Table I)"};
@@ -54,6 +55,11 @@ int main(int argc, char** argv) {
   app.add_option("--model", model_dir, "exported model directory, in-process forecasts (cases c-e)");
   app.add_option("--server", server, "HOST:PORT of a running pace-server, forecasts over gRPC (cases c-e)");
   opt("--forecast-batch", forecast_batch, "in-process: most queries per forward pass (1: bit-reproducible)");
+  app.add_option("--precision", precision,
+                 "in-process: auto (bf16 where the CPU has AVX-512 BF16 or AMX, as pace-server) or fp32 "
+                 "(to add to a table run in fp32 on another CPU)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "fp32"}));
   opt("--threads", config.threads, "parallel episodes (0: all cores)");
   opt("--seed", config.seed, "episode seed");
   opt("--level2-period", config.episode.level2_period_steps,
@@ -145,6 +151,7 @@ int main(int argc, char** argv) {
     pace::nav::InProcessOptions o;
     o.model_dir = model_dir;
     o.max_batch_size = forecast_batch;
+    o.force_fp32 = precision == "fp32";
     auto f = pace::nav::InProcessForecaster::Create(o);
     if (!f.ok()) {
       std::fprintf(stderr, "pace-eval-nav: %s\n", f.status().ToString().c_str());
