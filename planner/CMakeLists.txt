@@ -23,3 +23,8 @@ pace_warnings(pace_planner)
 # The planner never reads errno; without this, every sqrt keeps a branch to the libm call for negative
 # arguments and the batch loops (noise, rollouts, goal distances) cannot vectorise.
 target_compile_options(pace_planner PRIVATE -fno-math-errno)
+# The files with AVX2 clones of their batch loops (src/internal/batch_clones.h): no fused multiply-add
+# contraction, so a clone computes the same bits as the baseline code. (noise.cpp's clone keeps its FMA: the
+# noise it draws on CPUs with AVX2 is what every recorded run used.)
+set_source_files_properties(src/cost_terms.cpp src/goal_field.cpp src/motion_model.cpp
+  PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "internal/batch_clones.h"
 #include "internal/fast_math.h"
 #include "pace/core/config.h"
 #include "pace/planner/goal_field.h"
@@ -81,12 +82,11 @@ GoalGeometry MakeGoalGeometry(const Subgoals& goals, const GoalSettings& setting
 
 namespace {
 
-// The goal distances the goal and terminal terms are written for. kInline: cheap enough to evaluate for
-// every row and mask (the row loop then vectorises); otherwise it is evaluated only where it is charged.
+// The goal distances the goal and terminal terms are written for: D(p) of one point, and of n points at once
+// (the goal term asks for one position of every rollout per step).
 
 // D(p), the Euclidean blend: beta |p - G1| + gamma |p - G2|, with beta = 1, gamma = 0 without G2.
 struct EuclideanDistance {
-  static constexpr bool kInline = true;
   explicit EuclideanDistance(const GoalGeometry& g)
       : g1x(g.g1x),
         g1y(g.g1y),
@@ -99,14 +99,18 @@ struct EuclideanDistance {
     const float d2 = std::sqrt((x - g2x) * (x - g2x) + (y - g2y) * (y - g2y));
     return beta * d1 + gamma * d2;
   }
+  void Batch(const float* __restrict x, const float* __restrict y, int n, float* __restrict out) const {
+    const EuclideanDistance d = *this;  // on the stack, so the loop vectorises
+    for (int i = 0; i < n; ++i) out[i] = d(x[i], y[i]);
+  }
   float g1x, g1y, g2x, g2y, beta, gamma;
 };
 
-// D(p) from the geodesic field (goal_field.h): one interpolated lookup, out of line.
+// D(p) from the geodesic field (goal_field.h): interpolated lookups.
 struct GeodesicDistance {
-  static constexpr bool kInline = false;
   explicit GeodesicDistance(const GoalField& f) : field(&f) {}
   float operator()(float x, float y) const { return field->Distance(x, y); }
+  void Batch(const float* x, const float* y, int n, float* out) const { field->DistanceBatch(x, y, n, out); }
   const GoalField* field;
 };
 
@@ -116,8 +120,8 @@ const int* ArrivalOrNull(const CostContext& ctx, const Rollouts& b) {
 }
 
 template <typename Distance>
-void ScoreGoal(const GoalSettings& s, const Distance& distance, const CostContext& ctx, Rollouts& b, int k0,
-               int k1) {
+PACE_BATCH_CLONES void ScoreGoal(const GoalSettings& s, const Distance& distance, const CostContext& ctx,
+                                 Rollouts& b, int k0, int k1) {
   const int steps = b.steps();
   const Eigen::Index rows = b.x.rows();
   const float scale = static_cast<float>(s.goal_weight * b.dt);
@@ -130,6 +134,7 @@ void ScoreGoal(const GoalSettings& s, const Distance& distance, const CostContex
   constexpr int kRows = 64;
   alignas(64) float px[kRows], py[kRows];
   alignas(64) int last[kRows];  // the last step that pays: arrival, or N
+  alignas(64) float dist[kRows];
   for (int kb = k0; kb < k1; kb += kRows) {
     const int n = std::min(kRows, k1 - kb);
     for (int i = 0; i < n; ++i) last[i] = arrival != nullptr ? arrival[kb + i] : steps;
@@ -147,18 +152,10 @@ void ScoreGoal(const GoalSettings& s, const Distance& distance, const CostContex
         px[i] = live ? x_now : x_old;
         py[i] = live ? y_now : y_old;
       }
-      if constexpr (Distance::kInline) {
-        // The weight is selected, not multiplied by a 0/1 mask: GCC turns float(mask) * x into a branch,
-        // and the loop would not vectorise.
-        for (int i = 0; i < n; ++i) {
-          const float w = t <= last[i] ? scale : 0.0f;
-          c[i] += w * distance(px[i], py[i]);
-        }
-      } else {
-        for (int i = 0; i < n; ++i) {
-          if (t <= last[i]) c[i] += scale * distance(px[i], py[i]);
-        }
-      }
+      // D of every row, paying or not, then the sum selected (a blend, not a branch): the same additions
+      // as charging only the rows that pay.
+      distance.Batch(px, py, n, dist);
+      for (int i = 0; i < n; ++i) c[i] = t <= last[i] ? c[i] + scale * dist[i] : c[i];
       for (int i = 0; i < n; ++i) {
         const float df2 = (px[i] - fx) * (px[i] - fx) + (py[i] - fy) * (py[i] - fy);
         re[i] |= static_cast<int>(t < tc[i]) & static_cast<int>(df2 <= tol2);  // & not &&: no branch
@@ -183,6 +180,7 @@ void ScoreTerminal(const TerminalSettings& s, const Distance& distance, Rollouts
 
 float GoalDistance(const GoalGeometry& g, float x, float y) { return EuclideanDistance(g)(x, y); }
 
+PACE_BATCH_CLONES
 void FindArrival(const GoalSettings& s, const CostContext& ctx, Rollouts& b, int k0, int k1) {
   const int steps = b.steps();
   int* arrival = b.arrival.data();
@@ -236,6 +234,7 @@ int BrakeOutStep(const Rollouts& b, int k, int tc, int first, double margin) {
 
 }  // namespace
 
+PACE_BATCH_CLONES
 void ObstacleTerm::Score(const CostContext& ctx, Rollouts& b, int k0, int k1) const {
   const Costmap& map = *ctx.map;
   const LethalStart* start = ctx.lethal_start;
@@ -309,6 +308,7 @@ void TerminalTerm::Score(const CostContext& ctx, Rollouts& b, int k0, int k1) co
   }
 }
 
+PACE_BATCH_CLONES
 void ControlTerm::Score(const CostContext& /*ctx*/, Rollouts& b, int k0, int k1) const {
   const int n = k1 - k0;
   const Eigen::Index steps = b.v.cols();
@@ -326,6 +326,7 @@ void ControlTerm::Score(const CostContext& /*ctx*/, Rollouts& b, int k0, int k1)
   }
 }
 
+PACE_BATCH_CLONES
 void BrakingTerm::Score(const CostContext& ctx, Rollouts& b, int k0, int k1) const {
   const MotionModel& model = b.model;
   const BrakingSettings& w = settings;
@@ -340,24 +341,37 @@ void BrakingTerm::Score(const CostContext& ctx, Rollouts& b, int k0, int k1) con
   const int* first_collision = b.first_collision.data();
   const float* omega = b.yaw_rate().data();
   float* cost = b.cost.data();
+  // The stopping points of a block of rows first, for every row (a loop without branches, vectorised; the
+  // values of rows that do not pay are never read), then the two map lookups and the charge per row.
+  constexpr int kRows = 64;
+  alignas(64) float sx[kRows], sy[kRows];
   for (int t = 0; t < steps; ++t) {
     const float* xc = b.x.data() + t * rows;
     const float* yc = b.y.data() + t * rows;
     const float* tc = b.theta.data() + t * rows;
     const float* vc = b.v.data() + t * rows;
     const float* wc = omega + t * rows;
-    for (int k = k0; k < k1; ++k) {
-      if (t >= first_collision[k] || (arrival != nullptr && t > arrival[k])) continue;
-      const float speed = std::abs(vc[k]);
-      if (speed <= 1e-3f) continue;
-      if (!map.KnownAt(xc[k], yc[k])) continue;  // already in unknown space: its cost is the unknown cost
-      const float d = stopping(speed) + margin;
-      // The robot brakes along its current arc: the chord of length ~d points half the arc's turn ahead.
-      const float turn = std::clamp(wc[k] / speed * d, -3.14159265f, 3.14159265f);
-      const float dir = (vc[k] < 0.0f ? 3.14159265f : 0.0f) + tc[k] + 0.5f * turn;
-      float s, c;
-      internal::FastSinCos(dir, &s, &c);
-      if (!map.KnownAt(xc[k] + d * c, yc[k] + d * s)) cost[k] += scale * vc[k] * vc[k];
+    for (int kb = k0; kb < k1; kb += kRows) {
+      const int n = std::min(kRows, k1 - kb);
+      for (int i = 0; i < n; ++i) {
+        const int k = kb + i;
+        const float speed = std::abs(vc[k]);
+        const float d = stopping(speed) + margin;
+        // The robot brakes along its current arc: the chord of length ~d points half the arc's turn ahead.
+        const float turn = std::clamp(wc[k] / speed * d, -3.14159265f, 3.14159265f);
+        const float dir = (vc[k] < 0.0f ? 3.14159265f : 0.0f) + tc[k] + 0.5f * turn;
+        float s, c;
+        internal::FastSinCos(dir, &s, &c);
+        sx[i] = xc[k] + d * c;
+        sy[i] = yc[k] + d * s;
+      }
+      for (int i = 0; i < n; ++i) {
+        const int k = kb + i;
+        if (t >= first_collision[k] || (arrival != nullptr && t > arrival[k])) continue;
+        if (std::abs(vc[k]) <= 1e-3f) continue;
+        if (!map.KnownAt(xc[k], yc[k])) continue;  // already in unknown space: its cost is the unknown cost
+        if (!map.KnownAt(sx[i], sy[i])) cost[k] += scale * vc[k] * vc[k];
+      }
     }
   }
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "internal/batch_clones.h"
 #include "pace/core/config.h"
 
 namespace pace::planner {
@@ -239,6 +240,69 @@ float GoalField::Lookup(const std::vector<float>& u, const std::vector<float>& v
   const float sum = w00 + w01 + w10 + w11;
   if (!(sum > 1e-6f)) return euclid();
   return (w00 * u[i00] + w01 * u[i01] + w10 * u[i10] + w11 * u[i11]) / sum + outside;
+}
+
+PACE_BATCH_CLONES
+void GoalField::DistanceBatch(const float* x, const float* y, int n, float* out) const {
+  const bool seeded = seeded_[0] && (!goals_.has_g2 || seeded_[1]);
+  if (!seeded || cw_ == 0) {
+    for (int i = 0; i < n; ++i) out[i] = GoalDistance(goals_, x[i], y[i]);
+    return;
+  }
+  // Lookup()'s arithmetic, operation for operation, on locals (members could alias `out` and would keep
+  // the loops scalar). c0 <= max(cw - 2, 0), so the corner offsets min(c0 + 1, cw - 1) - c0 and the row's
+  // are the same for every point.
+  const float cell = cell_m_, x0 = x0_, y0 = y0_;
+  const int cw = cw_;
+  const float inv = 1.0f / cell;
+  const float max_x = static_cast<float>(cw_ - 1), max_y = static_cast<float>(ch_ - 1);
+  const int c_last = std::max(cw_ - 2, 0), r_last = std::max(ch_ - 2, 0);
+  const int dc = cw_ > 1 ? 1 : 0, dr = ch_ > 1 ? cw_ : 0;
+  const float* u = d_.data();
+  const float* valid = d_valid_.data();
+  constexpr int kChunk = 64;
+  alignas(64) int base[kChunk];
+  alignas(64) float tx[kChunk], ty[kChunk], outside[kChunk], sum[kChunk];
+  alignas(64) float u00[kChunk], u01[kChunk], u10[kChunk], u11[kChunk];
+  alignas(64) float v00[kChunk], v01[kChunk], v10[kChunk], v11[kChunk];
+  for (int i0 = 0; i0 < n; i0 += kChunk) {
+    const int m = std::min(kChunk, n - i0);
+    const float* xs = x + i0;
+    const float* ys = y + i0;
+    float* o = out + i0;
+    for (int i = 0; i < m; ++i) {
+      const float fx = (xs[i] - x0) * inv - 0.5f, fy = (ys[i] - y0) * inv - 0.5f;
+      // Lookup()'s fx > 0 ? (fx < max_x ? fx : max_x) : 0, as two selects (NaN still lands on 0).
+      const float lx = fx > 0.0f ? fx : 0.0f, ly = fy > 0.0f ? fy : 0.0f;
+      const float cx = lx < max_x ? lx : max_x, cy = ly < max_y ? ly : max_y;
+      outside[i] = cell * std::sqrt((fx - cx) * (fx - cx) + (fy - cy) * (fy - cy));
+      const int c0 = std::min(static_cast<int>(cx), c_last);
+      const int r0 = std::min(static_cast<int>(cy), r_last);
+      tx[i] = cx - static_cast<float>(c0);
+      ty[i] = cy - static_cast<float>(r0);
+      base[i] = r0 * cw + c0;
+    }
+    for (int i = 0; i < m; ++i) {
+      const int b = base[i];
+      u00[i] = u[b];
+      u01[i] = u[b + dc];
+      u10[i] = u[b + dr];
+      u11[i] = u[b + dr + dc];
+      v00[i] = valid[b];
+      v01[i] = valid[b + dc];
+      v10[i] = valid[b + dr];
+      v11[i] = valid[b + dr + dc];
+    }
+    for (int i = 0; i < m; ++i) {
+      const float w00 = (1.0f - tx[i]) * (1.0f - ty[i]) * v00[i], w01 = tx[i] * (1.0f - ty[i]) * v01[i];
+      const float w10 = (1.0f - tx[i]) * ty[i] * v10[i], w11 = tx[i] * ty[i] * v11[i];
+      sum[i] = w00 + w01 + w10 + w11;
+      o[i] = (w00 * u00[i] + w01 * u01[i] + w10 * u10[i] + w11 * u11[i]) / sum[i] + outside[i];
+    }
+    for (int i = 0; i < m; ++i) {
+      if (!(sum[i] > 1e-6f)) o[i] = GoalDistance(goals_, xs[i], ys[i]);
+    }
+  }
 }
 
 void GoalField::DropG2() {

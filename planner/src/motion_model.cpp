@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "internal/batch_clones.h"
 #include "internal/fast_math.h"
 #include "pace/core/config.h"
 
@@ -168,6 +169,7 @@ void ClampSpeedAsymmetric(float lo_abs, float hi_abs, float up, float down, floa
 }
 }  // namespace
 
+PACE_BATCH_CLONES
 void ClampBatch(const MotionModel& model, const Control& previous, double dt, int k0, int k1,
                 Eigen::ArrayXXf& v, Eigen::ArrayXXf& steer) {
   const float v_lo = static_cast<float>(model.v_min_mps), v_hi = static_cast<float>(model.v_max_mps);
@@ -183,6 +185,7 @@ void ClampBatch(const MotionModel& model, const Control& previous, double dt, in
                static_cast<float>(previous.steer), k0, k1, steer);
 }
 
+PACE_BATCH_CLONES
 void YawRateBatch(const MotionModel& model, const Eigen::ArrayXXf& v, const Eigen::ArrayXXf& steer, int k0,
                   int k1, Eigen::ArrayXXf& omega) {
   const Eigen::Index rows = v.rows();
@@ -224,9 +227,10 @@ inline float Inverse(double step) { return step > 0.0 ? static_cast<float>(1.0 /
 
 // One column of step averages for n rows; `vp`, `sp` the previous column (or the broadcast previous command).
 template <bool kCar>
-void StepAverageColumn(int n, float inv_up, float inv_down, float inv_rate, float inv_l,
-                       const float* __restrict vp, const float* __restrict sp, const float* __restrict vc,
-                       const float* __restrict sc, float* __restrict va, float* __restrict wc) {
+__attribute__((always_inline)) inline void StepAverageColumn(
+    int n, float inv_up, float inv_down, float inv_rate, float inv_l, const float* __restrict vp,
+    const float* __restrict sp, const float* __restrict vc, const float* __restrict sc, float* __restrict va,
+    float* __restrict wc) {
   for (int i = 0; i < n; ++i) {
     const float vm = RampAverage(vp[i], vc[i], SpeedInvStep(vp[i], vc[i], inv_up, inv_down));
     const float sm = RampAverage(sp[i], sc[i], inv_rate);
@@ -251,6 +255,7 @@ Twist2D StepAverageTwist(const MotionModel& model, const Control& previous, cons
   return ToTwist(model, {va, sa});
 }
 
+PACE_BATCH_CLONES
 void StepAverageBatch(const MotionModel& model, const Control& previous, double dt, const Eigen::ArrayXXf& v,
                       const Eigen::ArrayXXf& steer, int k0, int k1, Eigen::ArrayXXf& v_avg,
                       Eigen::ArrayXXf& omega) {
@@ -300,6 +305,7 @@ void StepColumn(int n, float dt, const float* __restrict th_prev, const float* _
 }
 }  // namespace
 
+PACE_BATCH_CLONES
 void RolloutBatch(const Pose2D& start, double dt, const Eigen::ArrayXXf& v, const Eigen::ArrayXXf& omega,
                   int k0, int k1, Eigen::ArrayXXf& x, Eigen::ArrayXXf& y, Eigen::ArrayXXf& theta) {
   const int n = k1 - k0;

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <vector>
 
 namespace pace::planner {
@@ -206,6 +208,82 @@ TEST(GoalFieldTest, UShapedWallTrapsEuclideanDescentButNotGeodesic) {
   // Geodesic from (0, 0): out of the cup (3 m), round the arm's end and back (>= 3 m + 1.5 m lateral
   // and 2.5 m forward): far more than the 2.5 m straight line.
   EXPECT_GT(field.Distance(0.0f, 0.0f), 8.0f);
+}
+
+// DistanceBatch() is Distance() bit for bit (the planner's closed-loop results depend on every bit):
+// points inside the raster, outside it, next to lethal and unreached cells, NaN, and counts that are
+// not a multiple of its 64-point chunks; on the cup map with two goals, on a one-column raster, and with
+// a goal that could not be seeded (the Euclidean fallback everywhere).
+std::vector<float> BatchOf(const GoalField& field, const std::vector<float>& x, const std::vector<float>& y) {
+  std::vector<float> out(x.size(), -1.0f);
+  field.DistanceBatch(x.data(), y.data(), static_cast<int>(x.size()), out.data());
+  return out;
+}
+
+void ExpectBatchIsPointwise(const GoalField& field, float half_w, float half_h, int n) {
+  std::vector<float> x, y;
+  uint32_t state = 12345u;
+  auto uniform = [&](float lo, float hi) {
+    state = state * 1664525u + 1013904223u;  // LCG: reproducible, no library dependence
+    return lo + (hi - lo) * static_cast<float>(state >> 8) / 16777216.0f;
+  };
+  for (int i = 0; i < n; ++i) {
+    x.push_back(uniform(-1.5f * half_w, 1.5f * half_w));  // a third of them outside the raster
+    y.push_back(uniform(-1.5f * half_h, 1.5f * half_h));
+  }
+  x.push_back(std::nanf(""));
+  y.push_back(0.0f);
+  x.push_back(half_w);  // exactly on the raster's border
+  y.push_back(-half_h);
+  const std::vector<float> batch = BatchOf(field, x, y);
+  for (size_t i = 0; i < x.size(); ++i) {
+    const float one = field.Distance(x[i], y[i]);
+    uint32_t a, b;
+    std::memcpy(&a, &one, 4);
+    std::memcpy(&b, &batch[i], 4);
+    EXPECT_EQ(a, b) << "point " << i << " (" << x[i] << ", " << y[i] << "): " << one << " against "
+                    << batch[i];
+  }
+}
+
+TEST(GoalFieldTest, DistanceBatchIsDistanceBitForBit) {
+  const OccupancyGrid world = CupWorld();
+  const Costmap map = *Costmap::FromGrids(world, nullptr, CostmapConfig{});
+  GoalGeometry goals;
+  goals.g1x = 2.5f;
+  goals.g1y = 0.0f;
+  goals.has_g2 = true;
+  goals.g2x = -3.0f;
+  goals.g2y = 1.0f;
+  goals.beta = 0.3f;
+  GoalField field(GoalFieldConfig{}, 120, 80);
+  field.Compute(map, goals);
+  ASSERT_TRUE(field.seeded(0) && field.seeded(1));
+  ExpectBatchIsPointwise(field, 6.0f, 4.0f, 64 * 20 + 37);
+  field.DropG2();
+  ExpectBatchIsPointwise(field, 6.0f, 4.0f, 5);
+
+  // One column of cells: both corners of a row are the same cell.
+  std::vector<float> column(7, 0.0f);
+  column[3] = kLethalCost;
+  GoalField thin(HandConfig(), 1, 7);
+  GoalGeometry below;
+  below.g1x = 0.0f;
+  below.g1y = -3.0f;
+  thin.Compute(column.data(), 1, 7, 1.0f, below);
+  ASSERT_TRUE(thin.seeded(0));
+  ExpectBatchIsPointwise(thin, 0.5f, 3.5f, 200);
+
+  // The goal on a lethal cell cannot be seeded: every value is the straight distance.
+  std::vector<float> walled(15, 0.0f);
+  walled[0] = kLethalCost;
+  GoalField unseeded(HandConfig(), 5, 3);
+  GoalGeometry on_wall;
+  on_wall.g1x = -2.0f;
+  on_wall.g1y = -1.0f;
+  unseeded.Compute(walled.data(), 5, 3, 1.0f, on_wall);
+  ASSERT_FALSE(unseeded.seeded(0));
+  ExpectBatchIsPointwise(unseeded, 2.5f, 1.5f, 100);
 }
 
 }  // namespace

@@ -79,6 +79,10 @@ class GoalField {
   // is linear, so interpolating the blend equals blending the interpolations): one lookup per state.
   // Where either goal's value is missing, D falls back to the Euclidean blend GoalDistance().
   float Distance(float x, float y) const { return Lookup(d_, d_valid_, x, y, -1); }
+  // Distance() of n points, bit for bit: the corners and weights of every point first (a loop without
+  // branches, which the compiler vectorises), then the four values of each. The goal term's form: it
+  // asks for one position of every rollout per step.
+  void DistanceBatch(const float* x, const float* y, int n, float* out) const;
   // u(p) for goal 0 (G1) or 1 (G2) alone.
   float Value(int goal, float x, float y) const { return Lookup(u_[goal], valid_[goal], x, y, goal); }
 
