@@ -83,6 +83,11 @@ def trace_frozen(module, example):
         return torch.jit.freeze(torch.jit.trace(module, example, check_trace=False))
 
 
+# The bf16 graph's classes are checked where the reference's top two class probabilities differ by at least
+# this much (export()).
+NEAR_TIE = 0.05
+
+
 def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
     model, cfg, ck = load_model(checkpoint)
     os.makedirs(out, exist_ok=True)
@@ -118,19 +123,27 @@ def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
                                                            [[2, 4, 3], [1, 6, 2], [0, 0, 0]]])))
     with torch.no_grad():
         want = reference(l1, enc)
+        # Cells where the reference's two likeliest classes are within kNearTie of each other may flip in bf16
+        # (8 bits of mantissa): on a CPU that computes in bf16 (AVX-512 BF16, AMX) an under-trained model flips
+        # about 1% of all cells that way. The bound is on the other cells; all cells keep a looser one.
+        top2 = torch.softmax(model(networks.one_hot_grid(l1), enc)[0].float(), dim=1).topk(2, dim=1).values
+        decisive = (top2[:, 0] - top2[:, 1]) >= NEAR_TIE
         for file, dtype in graphs.items():
             got = torch.jit.load(os.path.join(out, file))(l1, enc)
             # A spatial-softmax heatmap sums to 1 over the grid: its bound is relative to the peak value.
             heat_scale = float(want[2].max()) if activation == "spatial-softmax" else 1.0
             heat_diff = float((got[2] - want[2]).abs().max()) / max(heat_scale, 1e-30)
-            class_agree = float((got[0] == want[0]).float().mean())
+            same = got[0] == want[0]
+            class_agree = float(same.float().mean())
+            decisive_agree = float(same[decisive].float().mean()) if bool(decisive.any()) else 1.0
             if dtype == torch.float32:
                 max_diff = max(float((got[1] - want[1]).abs().max()), heat_diff)
                 if max_diff > 1e-4:
                     raise RuntimeError(f"{file} differs from eager by {max_diff}")
-            elif heat_diff > 0.02 or class_agree < 0.99:
+            elif heat_diff > 0.02 or decisive_agree < 0.99 or class_agree < 0.95:
                 raise RuntimeError(f"{file}: heatmap differs from eager by {heat_diff} (relative to {heat_scale:g}), "
-                                   f"classes agree on {class_agree:.4f} of the cells")
+                                   f"classes agree on {decisive_agree:.4f} of the cells whose two likeliest "
+                                   f"classes differ by at least {NEAR_TIE} and on {class_agree:.4f} of all cells")
 
     meta = {
         "name": name, "version": str(version), "model_version": f"{name}/{version}",
