@@ -216,50 +216,38 @@ void GoalField::Compute(const float* costs, uint32_t width, uint32_t height, flo
 
 float GoalField::Lookup(const std::vector<float>& u, const std::vector<float>& valid, float x, float y,
                         int goal) const {
-  const bool seeded = goal < 0 ? (seeded_[0] && (!goals_.has_g2 || seeded_[1])) : seeded_[goal];
-  auto euclid = [&]() {
-    if (goal < 0) return GoalDistance(goals_, x, y);
-    return std::hypot(x - goal_x_[goal], y - goal_y_[goal]);
-  };
-  if (!seeded || cw_ == 0) return euclid();
-  const float inv = 1.0f / cell_m_;
-  const float fx = (x - x0_) * inv - 0.5f, fy = (y - y0_) * inv - 0.5f;
-  const float max_x = static_cast<float>(cw_ - 1), max_y = static_cast<float>(ch_ - 1);
-  // Written so NaN lands on 0 rather than in an undefined float-to-int conversion.
-  const float cx = fx > 0.0f ? (fx < max_x ? fx : max_x) : 0.0f;
-  const float cy = fy > 0.0f ? (fy < max_y ? fy : max_y) : 0.0f;
-  const float outside = cell_m_ * std::sqrt((fx - cx) * (fx - cx) + (fy - cy) * (fy - cy));
-  const int c0 = std::min(static_cast<int>(cx), std::max(cw_ - 2, 0));
-  const int r0 = std::min(static_cast<int>(cy), std::max(ch_ - 2, 0));
-  const int c1 = std::min(c0 + 1, cw_ - 1), r1 = std::min(r0 + 1, ch_ - 1);
-  const float tx = cx - static_cast<float>(c0), ty = cy - static_cast<float>(r0);
-  const size_t i00 = static_cast<size_t>(r0) * cw_ + c0, i01 = static_cast<size_t>(r0) * cw_ + c1;
-  const size_t i10 = static_cast<size_t>(r1) * cw_ + c0, i11 = static_cast<size_t>(r1) * cw_ + c1;
-  const float w00 = (1.0f - tx) * (1.0f - ty) * valid[i00], w01 = tx * (1.0f - ty) * valid[i01];
-  const float w10 = (1.0f - tx) * ty * valid[i10], w11 = tx * ty * valid[i11];
-  const float sum = w00 + w01 + w10 + w11;
-  if (!(sum > 1e-6f)) return euclid();
-  return (w00 * u[i00] + w01 * u[i01] + w10 * u[i10] + w11 * u[i11]) / sum + outside;
+  float out;
+  LookupBatch(u.data(), valid.data(), goal, &x, &y, 1, &out);
+  return out;
+}
+
+void GoalField::DistanceBatch(const float* x, const float* y, int n, float* out) const {
+  LookupBatch(d_.data(), d_valid_.data(), -1, x, y, n, out);
 }
 
 PACE_BATCH_CLONES
-void GoalField::DistanceBatch(const float* x, const float* y, int n, float* out) const {
-  const bool seeded = seeded_[0] && (!goals_.has_g2 || seeded_[1]);
+void GoalField::LookupBatch(const float* u, const float* valid, int goal, const float* x, const float* y,
+                            int n, float* out) const {
+  // Where the field has no value: the Euclidean blend of both goals (goal < 0) or the one goal's distance.
+  auto euclid = [&](float px, float py) {
+    if (goal < 0) return GoalDistance(goals_, px, py);
+    return std::hypot(px - goal_x_[goal], py - goal_y_[goal]);
+  };
+  const bool seeded = goal < 0 ? (seeded_[0] && (!goals_.has_g2 || seeded_[1])) : seeded_[goal];
   if (!seeded || cw_ == 0) {
-    for (int i = 0; i < n; ++i) out[i] = GoalDistance(goals_, x[i], y[i]);
+    for (int i = 0; i < n; ++i) out[i] = euclid(x[i], y[i]);
     return;
   }
-  // Lookup()'s arithmetic, operation for operation, on locals (members could alias `out` and would keep
-  // the loops scalar). c0 <= max(cw - 2, 0), so the corner offsets min(c0 + 1, cw - 1) - c0 and the row's
-  // are the same for every point.
+  // Per block of points: corners and weights in one loop without branches (vectorised), on locals (members
+  // could alias `out` and would keep it scalar), then the four values, then the sum. A point outside the box
+  // of centres is clamped into it (NaN lands on 0) and pays the distance to the box. c0 <= max(cw - 2, 0),
+  // so the corner offsets min(c0 + 1, cw - 1) - c0 and the row's are the same for every point.
   const float cell = cell_m_, x0 = x0_, y0 = y0_;
   const int cw = cw_;
   const float inv = 1.0f / cell;
   const float max_x = static_cast<float>(cw_ - 1), max_y = static_cast<float>(ch_ - 1);
   const int c_last = std::max(cw_ - 2, 0), r_last = std::max(ch_ - 2, 0);
   const int dc = cw_ > 1 ? 1 : 0, dr = ch_ > 1 ? cw_ : 0;
-  const float* u = d_.data();
-  const float* valid = d_valid_.data();
   constexpr int kChunk = 64;
   alignas(64) int base[kChunk];
   alignas(64) float tx[kChunk], ty[kChunk], outside[kChunk], sum[kChunk];
@@ -272,7 +260,6 @@ void GoalField::DistanceBatch(const float* x, const float* y, int n, float* out)
     float* o = out + i0;
     for (int i = 0; i < m; ++i) {
       const float fx = (xs[i] - x0) * inv - 0.5f, fy = (ys[i] - y0) * inv - 0.5f;
-      // Lookup()'s fx > 0 ? (fx < max_x ? fx : max_x) : 0, as two selects (NaN still lands on 0).
       const float lx = fx > 0.0f ? fx : 0.0f, ly = fy > 0.0f ? fy : 0.0f;
       const float cx = lx < max_x ? lx : max_x, cy = ly < max_y ? ly : max_y;
       outside[i] = cell * std::sqrt((fx - cx) * (fx - cx) + (fy - cy) * (fy - cy));
@@ -300,7 +287,7 @@ void GoalField::DistanceBatch(const float* x, const float* y, int n, float* out)
       o[i] = (w00 * u00[i] + w01 * u01[i] + w10 * u10[i] + w11 * u11[i]) / sum[i] + outside[i];
     }
     for (int i = 0; i < m; ++i) {
-      if (!(sum[i] > 1e-6f)) o[i] = GoalDistance(goals_, xs[i], ys[i]);
+      if (!(sum[i] > 1e-6f)) o[i] = euclid(xs[i], ys[i]);
     }
   }
 }

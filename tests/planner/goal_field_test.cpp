@@ -210,7 +210,8 @@ TEST(GoalFieldTest, UShapedWallTrapsEuclideanDescentButNotGeodesic) {
   EXPECT_GT(field.Distance(0.0f, 0.0f), 8.0f);
 }
 
-// DistanceBatch() is Distance() bit for bit (the planner's closed-loop results depend on every bit):
+// DistanceBatch() of n points is Distance() of each, bit for bit (the goal term uses one, the terminal term
+// and the G2 check the other; closed-loop results depend on every bit):
 // points inside the raster, outside it, next to lethal and unreached cells, NaN, and counts that are
 // not a multiple of its 64-point chunks; on the cup map with two goals, on a one-column raster, and with
 // a goal that could not be seeded (the Euclidean fallback everywhere).

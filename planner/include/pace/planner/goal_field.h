@@ -79,9 +79,8 @@ class GoalField {
   // is linear, so interpolating the blend equals blending the interpolations): one lookup per state.
   // Where either goal's value is missing, D falls back to the Euclidean blend GoalDistance().
   float Distance(float x, float y) const { return Lookup(d_, d_valid_, x, y, -1); }
-  // Distance() of n points, bit for bit: the corners and weights of every point first (a loop without
-  // branches, which the compiler vectorises), then the four values of each. The goal term's form: it
-  // asks for one position of every rollout per step.
+  // Distance() of n points, bit for bit (the same code): the goal term asks for one position of every
+  // rollout per step.
   void DistanceBatch(const float* x, const float* y, int n, float* out) const;
   // u(p) for goal 0 (G1) or 1 (G2) alone.
   float Value(int goal, float x, float y) const { return Lookup(u_[goal], valid_[goal], x, y, goal); }
@@ -111,8 +110,12 @@ class GoalField {
   void March(int goal, float gx, float gy);
   void Push(int cell, float value);
   void Unlink(int cell);
+  // u or D at (x, y): one point of LookupBatch. goal = 0 / 1 for u_[goal], -1 for the blend D.
   float Lookup(const std::vector<float>& u, const std::vector<float>& valid, float x, float y,
                int goal) const;
+  // The interpolation of the header comment for n points (the one implementation; AVX2 clone, bit for bit).
+  void LookupBatch(const float* u, const float* valid, int goal, const float* x, const float* y, int n,
+                   float* out) const;
 
   GoalFieldConfig config_;
   GoalGeometry goals_;
