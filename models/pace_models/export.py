@@ -123,7 +123,7 @@ def export(checkpoint, out, version, data_dir=None, metrics=None, name=None):
                                                            [[2, 4, 3], [1, 6, 2], [0, 0, 0]]])))
     with torch.no_grad():
         want = reference(l1, enc)
-        # Cells where the reference's two likeliest classes are within kNearTie of each other may flip in bf16
+        # Cells where the reference's two likeliest classes are within NEAR_TIE of each other may flip in bf16
         # (8 bits of mantissa): on a CPU that computes in bf16 (AVX-512 BF16, AMX) an under-trained model flips
         # about 1% of all cells that way. The bound is on the other cells; all cells keep a looser one.
         top2 = torch.softmax(model(networks.one_hot_grid(l1), enc)[0].float(), dim=1).topk(2, dim=1).values
