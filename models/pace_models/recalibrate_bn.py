@@ -107,7 +107,9 @@ def main(argv=None):
     idx = np.sort(np.random.default_rng(args.seed).choice(len(split), args.samples, replace=False))
 
     eval_args = argparse.Namespace(batch_size=8, subgoal_loss=loss, cond_dropout=0.0, soft_argmax_radius=1.0,
-                                   subgoal_weight=run_args.get("subgoal_weight") or subgoal.DEFAULT_WEIGHTS[loss])
+                                   subgoal_weight=run_args.get("subgoal_weight") or subgoal.DEFAULT_WEIGHTS[loss],
+                                   class_weights=run_args.get("class_weights") or train.CLASS_WEIGHTS,
+                                   known_cell_weight=run_args.get("known_cell_weight") or 1.0)
     before = after = None
     if args.val_samples > 0:
         val = dataset.Split(args.data, "val")

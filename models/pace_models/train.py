@@ -2,8 +2,9 @@
 
   /usr/bin/python3 -m pace_models.train --data DATA --out RUN [--config compact] [--epochs 6]
 
-Losses (paper section IV): map = class-weighted cross-entropy (unknown 1, free 2, occupied 5) + multiclass
-soft Dice; subgoal = --subgoal-loss against a Gaussian at G2 (subgoal.py): mse (the paper's: MSE between
+Losses (paper section IV): map = class-weighted cross-entropy (unknown 1, free 2, occupied 5; --class-weights)
++ multiclass soft Dice, every cell weighted 1, or, with --known-cell-weight w < 1, the cells Level-1 already
+knows weighted w and the forecast region 1 (map_losses); subgoal = --subgoal-loss against a Gaussian at G2 (subgoal.py): mse (the paper's: MSE between
 sigmoid(heatmap logits) and the Gaussian), spatial-ce (spatial softmax cross-entropy against the normalised
 Gaussian) or focal (CenterNet's penalty-reduced focal loss, alpha 2, beta 4), scaled by --subgoal-weight
 (default per loss: 1000 for mse, whose raw value is ~1e-3 of the map loss since the Gaussian covers ~0.3% of
@@ -65,12 +66,32 @@ def to_tensors(batch, device):
     return level1, level2, enc
 
 
-def dice_loss(logits, target_idx, eps=1.0):
+def dice_loss(logits, target_idx, eps=1.0, cell_weight=None):
+    """Multiclass soft Dice over the batch, 1 - mean over classes of (2 I + eps) / (P + T + eps), I, P, T the
+    sums of p * t, p and t; with cell_weight (B, H, W), each cell counts that much in all three sums."""
     probs = torch.softmax(logits.float(), dim=1)
     onehot = F.one_hot(target_idx, networks.NUM_CLASSES).permute(0, 3, 1, 2).float()
-    inter = (probs * onehot).sum(dim=(0, 2, 3))
-    denom = probs.sum(dim=(0, 2, 3)) + onehot.sum(dim=(0, 2, 3))
+    w = 1.0 if cell_weight is None else cell_weight[:, None]
+    inter = (w * probs * onehot).sum(dim=(0, 2, 3))
+    denom = (w * probs).sum(dim=(0, 2, 3)) + (w * onehot).sum(dim=(0, 2, 3))
     return 1.0 - ((2 * inter + eps) / (denom + eps)).mean()
+
+
+def map_losses(map_logits, target_idx, level1, class_weights=CLASS_WEIGHTS, known_cell_weight=1.0):
+    """The map's (cross-entropy, Dice). Cross-entropy: per cell the class weight of its target times
+    -log p(target), summed and divided by the sum of those class weights (torch's weighted mean). With
+    known_cell_weight w < 1, a cell Level-1 already knows (level1 != -1) also counts w in that sum and in
+    the Dice, and a forecast-region cell 1: the loss then spends itself on what the network must forecast,
+    not on copying Level-1. w = 1 is exactly the unweighted loss."""
+    weights = torch.tensor(class_weights, dtype=torch.float32, device=map_logits.device)
+    logits = map_logits.float()
+    if known_cell_weight == 1.0:
+        return F.cross_entropy(logits, target_idx, weight=weights), dice_loss(map_logits, target_idx)
+    cell = torch.where(level1 == -1, torch.ones((), device=logits.device),
+                       torch.full((), float(known_cell_weight), device=logits.device))
+    nll = F.cross_entropy(logits, target_idx, reduction="none")
+    w = weights[target_idx] * cell
+    return (w * nll).sum() / w.sum(), dice_loss(map_logits, target_idx, cell_weight=cell)
 
 
 def subgoal_part_name(kind):
@@ -93,9 +114,8 @@ def losses(model, batch, device, cfg, args, generator, autocast):
     target_idx = level2 + 1
     with autocast():
         map_logits, heat_logits = model(networks.one_hot_grid(level1), enc)
-    weights = torch.tensor(CLASS_WEIGHTS, device=device)
-    ce = F.cross_entropy(map_logits.float(), target_idx, weight=weights)
-    dice = dice_loss(map_logits, target_idx)
+    ce, dice = map_losses(map_logits, target_idx, level1, getattr(args, "class_weights", CLASS_WEIGHTS),
+                          getattr(args, "known_cell_weight", 1.0))
     sub = subgoal.loss(args.subgoal_loss, heat_logits.float(), batch["subgoal_l2"], cfg.heatmap_sigma_cells)
     total = ce + dice + args.subgoal_weight * sub
     return total, {"ce": ce.item(), "dice": dice.item(), subgoal_part_name(args.subgoal_loss): sub.item(),
@@ -219,6 +239,11 @@ def main(argv=None):
                     help="G2 heatmap loss (subgoal.py): mse (the paper's), spatial-ce or focal")
     ap.add_argument("--subgoal-weight", type=float, default=None,
                     help="weight of the subgoal loss (default: 1000 for mse, 1 for spatial-ce and focal)")
+    ap.add_argument("--class-weights", default=",".join(f"{w:g}" for w in CLASS_WEIGHTS),
+                    help="map cross-entropy weights of unknown, free, occupied (default 1,2,5: the paper's)")
+    ap.add_argument("--known-cell-weight", type=float, default=1.0,
+                    help="weight in the map losses of the cells Level-1 already knows, against 1 for the forecast "
+                         "region (1: every cell alike, as the paper)")
     ap.add_argument("--mirror", type=float, default=0.5,
                     help="probability of mirroring a training sample across the robot's x axis (augment.py); 0 off")
     ap.add_argument("--eval-every", type=int, default=500,
@@ -242,6 +267,14 @@ def main(argv=None):
         args.subgoal_weight = subgoal.DEFAULT_WEIGHTS[args.subgoal_loss]
     if not 0.0 <= args.mirror <= 1.0:
         ap.error(f"--mirror {args.mirror}: a probability, 0..1")
+    try:
+        args.class_weights = [float(w) for w in args.class_weights.split(",")]
+    except ValueError:
+        ap.error(f"--class-weights {args.class_weights}: three numbers, e.g. 1,2,5")
+    if len(args.class_weights) != 3 or min(args.class_weights) <= 0:
+        ap.error(f"--class-weights {args.class_weights}: three positive weights (unknown, free, occupied)")
+    if not 0.0 < args.known_cell_weight <= 1.0:
+        ap.error(f"--known-cell-weight {args.known_cell_weight}: in (0, 1]")
 
     if args.threads > 0:
         torch.set_num_threads(args.threads)
@@ -271,7 +304,9 @@ def main(argv=None):
             sys.exit(f"{ckpt_path} was trained with config {ck['config']}, not {cfg.to_json()}")
         # Checkpoints from before these options trained with mse and no mirroring.
         ck_args = ck.get("args") or {}
-        was = {"subgoal_loss": ck_args.get("subgoal_loss", "mse"), "mirror": ck_args.get("mirror", 0.0)}
+        was = {"subgoal_loss": ck_args.get("subgoal_loss", "mse"), "mirror": ck_args.get("mirror", 0.0),
+               "class_weights": ck_args.get("class_weights", list(CLASS_WEIGHTS)),
+               "known_cell_weight": ck_args.get("known_cell_weight", 1.0)}
         for k, v in was.items():
             if getattr(args, k) != v:
                 sys.exit(f"{ckpt_path} was trained with --{k.replace('_', '-')} {v}, not {getattr(args, k)}: "

@@ -14,6 +14,13 @@ Expected values, derived by hand:
   near 1 where the target is ~1 beats sigmoid near 1 where it is ~0; for spatial-ce the cross-entropy
   -sum t log q is smallest when q puts its mass where t has it; for focal the positive term -(1-p)^2 log p
   is small only with p large at G2's cell.
+- Map losses on two cells (train.map_losses, class weights 1, 2, 5, known-cell weight 0.5): cell A known in
+  Level-1, target free, logits (0, 0, 0), so p = 1/3 each and -log p = ln 3; cell B in the forecast region,
+  target occupied, logits (0, 0, ln 2), so p = (1/4, 1/4, 1/2) and -log p = ln 2. Weights: A 2 * 0.5 = 1,
+  B 5 * 1 = 5, cross-entropy (ln 3 + 5 ln 2) / 6. Dice with A counting 0.5 and B 1: unknown I = 0,
+  P = 0.5 / 3 + 1 / 4 = 5 / 12, T = 0, ratio 1 / (17 / 12) = 12 / 17; free I = 0.5 / 3 = 1 / 6, P = 5 / 12,
+  T = 0.5, ratio (4 / 3) / (23 / 12) = 16 / 23; occupied I = 1 / 2, P = 0.5 / 3 + 1 / 2 = 2 / 3, T = 1,
+  ratio 2 / (8 / 3) = 3 / 4; Dice = 1 - (12 / 17 + 16 / 23 + 3 / 4) / 3.
 - Soft-argmax inside the mode on two peaks: logits 5 at cells (100, 100) and (100, 101), 4.9 on the 3 x 3
   block around (200, 50), -50 elsewhere. The argmax is (100, 100); within 1 m (10 cells) of it only the two
   main cells carry weight (the others exp(-55) ~ 1e-24), so the result is their centroid: row 100,
@@ -30,7 +37,7 @@ import torch
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "models"))
 
-from pace_models import augment, dataset, encoding, eval_forecast, networks, subgoal  # noqa: E402
+from pace_models import augment, dataset, encoding, eval_forecast, networks, subgoal, train  # noqa: E402
 
 
 def hand_record():
@@ -149,6 +156,41 @@ class SubgoalLossTest(unittest.TestCase):
     def test_focal_positive_cell_is_the_cell_containing_g2(self):
         np.testing.assert_array_equal(subgoal.positive_cells(np.array([[3.05, 1.25], [0.0, -0.01], [-12.0, 11.99]])),
                                       [[132, 150], [119, 120], [239, 0]])
+
+
+class MapLossTest(unittest.TestCase):
+    def two_cells(self):
+        logits = torch.zeros(1, 3, 1, 2)
+        logits[0, 2, 0, 1] = float(np.log(2.0))
+        target = torch.tensor([[[1, 2]]])      # free, occupied (channel = cell value + 1)
+        level1 = torch.tensor([[[0, -1]]])     # A known free, B unknown (forecast region)
+        return logits, target, level1
+
+    def test_weighted_losses_by_hand(self):
+        logits, target, level1 = self.two_cells()
+        ce, dice = train.map_losses(logits, target, level1, (1.0, 2.0, 5.0), known_cell_weight=0.5)
+        self.assertAlmostEqual(ce.item(), (np.log(3.0) + 5 * np.log(2.0)) / 6, places=6)
+        self.assertAlmostEqual(dice.item(), 1 - (12 / 17 + 16 / 23 + 3 / 4) / 3, places=6)
+
+    def test_unit_weight_is_the_paper_loss(self):
+        logits, target, level1 = self.two_cells()
+        ce, dice = train.map_losses(logits, target, level1, (1.0, 2.0, 5.0), known_cell_weight=1.0)
+        # torch's weighted mean: (2 ln 3 + 5 ln 2) / 7; the unweighted Dice ratios 1 / (7 / 12 + 1),
+        # (2 / 3 + 1) / (7 / 12 + 1 + 1), (1 + 1) / (5 / 6 + 1 + 1)
+        self.assertAlmostEqual(ce.item(), (2 * np.log(3.0) + 5 * np.log(2.0)) / 7, places=6)
+        self.assertAlmostEqual(dice.item(), 1 - (12 / 19 + 20 / 31 + 12 / 17) / 3, places=6)
+        # with every cell in the forecast region, the weighted path is the same loss
+        all_region = torch.full_like(level1, -1)
+        a = train.map_losses(logits, target, all_region, (1.0, 2.0, 5.0), known_cell_weight=1.0)
+        b = train.map_losses(logits, target, all_region, (1.0, 2.0, 5.0), known_cell_weight=0.25)
+        for x, y in zip(a, b):
+            self.assertAlmostEqual(x.item(), y.item(), places=6)
+
+    def test_bad_weights_are_refused(self):
+        for bad in (["--class-weights", "1,2"], ["--class-weights", "1,x,5"], ["--class-weights", "1,0,5"],
+                    ["--known-cell-weight", "0"], ["--known-cell-weight", "1.5"]):
+            with self.subTest(bad), self.assertRaises(SystemExit):
+                train.main(["--data", "unused", "--out", "unused"] + bad)
 
 
 class EvalForecastTest(unittest.TestCase):

@@ -35,10 +35,14 @@ class TrainingV2Test(unittest.TestCase):
             subprocess.run([os.environ["PACE_DATAGEN"], "--worlds", "6", "--seed", "5", "--out", cls.data,
                             "--samples-per-world", "2", "--threads", "2", "--quiet"], check=True)
 
+    # The focal run also trains with the map loss's weights off their defaults.
+    WEIGHTED = ["--class-weights", "1,2,10", "--known-cell-weight", "0.5"]
+
     def common(self, run, loss):
         return ["--data", self.data, "--out", run, "--batch-size", "2", "--lr", "1e-3", "--threads", "2",
                 "--val-samples", "2", "--log-every", "2", "--epochs", "100", "--checkpoint-every", "100",
-                "--mirror", "0.5", "--eval-every", "2", "--subgoal-loss", loss]
+                "--mirror", "0.5", "--eval-every", "2", "--subgoal-loss", loss] + \
+            (self.WEIGHTED if loss == "focal" else [])
 
     def fresh_run(self, name):
         run = os.path.join(self.work, name)
@@ -63,6 +67,7 @@ class TrainingV2Test(unittest.TestCase):
                 with open(os.path.join(run, "run.json")) as f:
                     args = json.load(f)["args"]
                 self.assertEqual(args["subgoal_weight"], subgoal.DEFAULT_WEIGHTS[loss])
+                self.assertEqual(args["class_weights"], [1.0, 2.0, 10.0] if loss == "focal" else [1.0, 2.0, 5.0])
 
         # Resume: a stale row past the checkpoint is dropped, and no step appears twice.
         run = runs["focal"]
@@ -70,9 +75,12 @@ class TrainingV2Test(unittest.TestCase):
             f.write("5" + ",0" * (len(curve_rows(run)[0]) - 1) + "\n")
         self.assertEqual(train.main(self.common(run, "focal") + ["--max-steps", "6"]), 0)
         self.assertEqual([int(r["step"]) for r in curve_rows(run)], [0, 2, 3, 4, 6])
-        # Resuming with another subgoal loss (or mirror probability) is refused.
+        # Resuming with another subgoal loss (or mirror probability, or map loss weights) is refused.
         with self.assertRaises(SystemExit):
             train.main(self.common(run, "mse") + ["--max-steps", "8"])
+        for other in (["--class-weights", "1,2,5"], ["--known-cell-weight", "1"]):
+            with self.subTest(other), self.assertRaises(SystemExit):
+                train.main(self.common(run, "focal") + other + ["--max-steps", "8"])
 
         png_path = os.path.join(self.work, "curves.png")
         self.assertEqual(plot_curves.main(list(runs.values()) + ["--out", png_path]), 0)
