@@ -228,7 +228,7 @@ def main(argv=None):
             rate = done / (time.time() - t0)
             print(f"{done}/{n} samples, {rate:.1f}/s, ETA {(n - done) / rate / 60:.1f} min", file=sys.stderr, flush=True)
     rows = [a.result(args.bootstrap) for a in acc.values()]
-    result = {"model_version": meta.get("model_version"), "split": args.split, "data": os.path.abspath(args.data),
+    result = {"model_version": meta.get("model_version"), "split": args.split, "data": args.data,
               "data_manifest_sha256": dataset.manifest_hash(args.data), "precision": args.precision,
               "decode": args.decode, "rows": rows}
     if args.decode == "soft-argmax":

@@ -13,6 +13,9 @@ add_test(NAME layout.dependency_rule_passes_a_clean_graph
 # The format rule (.clang-format at the top): every tracked C++ file is clang-format clean.
 add_test(NAME layout.format COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJECT_SOURCE_DIR})
 
+# The machine-path rule: no tracked file records an absolute path of the machine that wrote it.
+add_test(NAME layout.machine_paths COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_machine_paths.sh ${PROJECT_SOURCE_DIR})
+
 # The README flag rule: every --flag that a README (or docs/*.md) names on a command line of a project
 # binary is one the binary's --help names (check_readme_flags.py; it runs --help only, nothing slow). bench/
 # is added after tests/, so the test is registered at the end of the top-level directory, once every target
