@@ -17,6 +17,11 @@ add_test(NAME python.forecaster_v2
          COMMAND ${PACE_PYTHON} -m unittest -v tests.models.test_forecaster_v2
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 set_tests_properties(python.forecaster_v2 PROPERTIES TIMEOUT 300 ENVIRONMENT "PYTHONPATH=${CMAKE_SOURCE_DIR}/models")
+# bench/models/wall_probe.py's IoU under a logit bias and with a one-cell tolerance, on one row by hand.
+add_test(NAME python.wall_probe
+         COMMAND ${PACE_PYTHON} -m unittest -v tests.models.test_wall_probe
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(python.wall_probe PROPERTIES TIMEOUT 120 ENVIRONMENT "PYTHONPATH=${CMAKE_SOURCE_DIR}/models")
 
 if(PACE_BUILD_MODELS)
   # Export round trip: Python exports a random model with golden outputs, the C++ runtime must agree.
