@@ -7,11 +7,22 @@ Usage: bench/nav/compare_runs.py [--cases X:Y] BEFORE/episodes.csv AFTER/episode
 An episode is (case, speed, link diameter, episode index); only those in both files count. "time" is the
 mean time_s of AFTER over the episodes that succeed in both, divided by BEFORE's mean over the same
 episodes, minus 1 (negative: AFTER is faster). "only before" / "only after": episodes one run finishes and
-the other does not. --cases X:Y pairs case X of BEFORE with case Y of AFTER instead of each case with
+the other does not; "McNemar p" the exact two-sided McNemar test on those two counts (the binomial sign
+test, as pace-eval-nav's report: bench/nav/src/report.cpp, McNemarExactP). --cases X:Y pairs case X of BEFORE with case Y of AFTER instead of each case with
 itself (for example a:e, forecasts against Level-1 alone from two run folders). Standard library only.
 """
 import csv
+import math
 import sys
+
+
+def mcnemar_exact_p(only_before, only_after):
+    """Two-sided exact McNemar p: 2 P(X <= min), X ~ Binomial(only_before + only_after, 1/2), at most 1."""
+    n = only_before + only_after
+    if n == 0:
+        return 1.0
+    tail = sum(math.comb(n, k) for k in range(min(only_before, only_after) + 1))
+    return min(1.0, 2.0 * tail / 2 ** n)
 
 
 def load(path, case=None, as_case=None):
@@ -35,8 +46,8 @@ def main():
         before, after = load(args[0]), load(args[1])
     shared = [k for k in after if k in before]
     print("| case | speed m/s | episodes | successes before | successes after | collisions before | "
-          "collisions after | both finish | time after / before - 1 | only before | only after |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "collisions after | both finish | time after / before - 1 | only before | only after | McNemar p |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for case, speed in sorted({(k[0], k[1]) for k in shared}, key=lambda cs: (cs[0], float(cs[1]))):
         keys = [k for k in shared if k[0] == case and k[1] == speed]
         ok = lambda r: r["success"] == "1"
@@ -49,7 +60,7 @@ def main():
         print(f"| ({case}) | {speed} | {len(keys)} | {sum(ok(before[k]) for k in keys)} | "
               f"{sum(ok(after[k]) for k in keys)} | {sum(before[k]['collided'] == '1' for k in keys)} | "
               f"{sum(after[k]['collided'] == '1' for k in keys)} | {len(both)} | {ratio} | {only_before} | "
-              f"{only_after} |")
+              f"{only_after} | {mcnemar_exact_p(only_before, only_after):.3f} |")
 
 
 if __name__ == "__main__":

@@ -12,3 +12,8 @@ if(PACE_BUILD_BENCH)
                   PROPERTIES FIXTURES_REQUIRED test_model)
   endif()
 endif()
+
+# bench/nav/compare_runs.py (standard library only): its exact McNemar p against hand-computed values.
+add_test(NAME python.compare_runs
+         COMMAND ${PACE_PYTHON} -m unittest -v tests.bench.test_compare_runs
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
