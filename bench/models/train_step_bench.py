@@ -38,7 +38,8 @@ def synthetic_batch(batch_size, rng):
 def time_steps(cfg, batch, steps, autocast):
     model = networks.Forecaster(cfg)
     opt = torch.optim.Adam(model.parameters(), lr=3e-4)
-    args = types.SimpleNamespace(cond_dropout=0.1, subgoal_loss="mse", subgoal_weight=1000.0)
+    args = types.SimpleNamespace(cond_dropout=0.1, subgoal_loss="mse", subgoal_weight=1000.0,
+                                 class_weights=train.CLASS_WEIGHTS, known_cell_weight=1.0)
     gen = torch.Generator().manual_seed(0)
     device = torch.device("cpu")
     times = []

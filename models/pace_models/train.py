@@ -114,8 +114,7 @@ def losses(model, batch, device, cfg, args, generator, autocast):
     target_idx = level2 + 1
     with autocast():
         map_logits, heat_logits = model(networks.one_hot_grid(level1), enc)
-    ce, dice = map_losses(map_logits, target_idx, level1, getattr(args, "class_weights", CLASS_WEIGHTS),
-                          getattr(args, "known_cell_weight", 1.0))
+    ce, dice = map_losses(map_logits, target_idx, level1, args.class_weights, args.known_cell_weight)
     sub = subgoal.loss(args.subgoal_loss, heat_logits.float(), batch["subgoal_l2"], cfg.heatmap_sigma_cells)
     total = ce + dice + args.subgoal_weight * sub
     return total, {"ce": ce.item(), "dice": dice.item(), subgoal_part_name(args.subgoal_loss): sub.item(),
