@@ -6,8 +6,8 @@ one-cell tolerance, and the mean occupied probability on true walls against true
       [--split val] [--samples 256] [--threads 2]
 
 The records are --samples evenly spaced over the split (for val, the fixed subset of train.py's learning
-curves). The forecast region is the cells Level-1 leaves unknown; IoU is summed over the records, as
-pace-eval-forecast's. For each bias b the occupied logit is raised by b before the argmax: b > 0 asks
+curves). The forecast region is the cells Level-1 leaves unknown; IoU is summed over the records, with
+pace-eval-forecast's per-class counts (eval_forecast.class_inter_union). For each bias b the occupied logit is raised by b before the argmax: b > 0 asks
 whether walls are in the network's probabilities but lose the argmax. "Occupied IoU within 1 cell": a
 predicted wall cell counts as a hit when a true wall is within one cell (4-neighbourhood), and a true wall
 as found when a predicted one is; intersection = the smaller of the two hit counts, union = predicted +
@@ -21,7 +21,7 @@ import numpy as np
 import torch
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "models"))
-from pace_models import dataset, encoding, export, networks  # noqa: E402
+from pace_models import dataset, encoding, eval_forecast, export, networks  # noqa: E402
 
 BIASES = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0)
 
@@ -52,10 +52,9 @@ class Probe:
             lg = logits.copy()
             lg[2] += bias
             pred = lg.argmax(0) - 1
-            for k, c in enumerate((-1, 0, 1)):
-                p, t = pred == c, truth == c
-                self.inter[i, k] += np.sum(p & t & region)
-                self.union[i, k] += np.sum((p | t) & region)
+            inter, union = eval_forecast.class_inter_union(pred, truth, region)
+            self.inter[i] += inter
+            self.union[i] += union
             p, t = (pred == 1) & region, (truth == 1) & region
             hit = min(np.sum(p & dilate4(t)), np.sum(t & dilate4(p)))
             self.tol_inter[i] += hit

@@ -63,6 +63,19 @@ def heuristic_subgoal(level1, triples, g1):
     return xy[best]
 
 
+def class_inter_union(pred, truth, mask=None):
+    """Per class (unknown, free, occupied = -1, 0, 1): cells both grids give it, and cells either does,
+    within mask (every cell when None). Two arrays of 3."""
+    inter, union = np.zeros(3), np.zeros(3)
+    for k, cls in enumerate((-1, 0, 1)):
+        p, t = pred == cls, truth == cls
+        both, either = p & t, p | t
+        if mask is not None:
+            both, either = both & mask, either & mask
+        inter[k], union[k] = np.sum(both), np.sum(either)
+    return inter, union
+
+
 class Accumulator:
     """Per-sample intersections / unions (whole grid and forecast region, per class) and subgoal errors."""
 
@@ -73,16 +86,9 @@ class Accumulator:
         self.errors = []
 
     def add(self, pred, truth, level1, subgoal, g2):
-        region = level1 == -1
-        inter, union = np.zeros((2, 3)), np.zeros((2, 3))
-        for k, cls in enumerate((-1, 0, 1)):
-            p, t = pred == cls, truth == cls
-            inter[0, k] = np.sum(p & t)
-            union[0, k] = np.sum(p | t)
-            inter[1, k] = np.sum(p & t & region)
-            union[1, k] = np.sum((p | t) & region)
-        self.inter.append(inter)
-        self.union.append(union)
+        whole, region = class_inter_union(pred, truth), class_inter_union(pred, truth, level1 == -1)
+        self.inter.append(np.stack([whole[0], region[0]]))
+        self.union.append(np.stack([whole[1], region[1]]))
         self.errors.append(float(np.linalg.norm(np.asarray(subgoal) - g2)))
 
     @staticmethod
