@@ -10,6 +10,12 @@ Two configurations share this code (see CONFIGS):
   compact half the widths, and a stride-2 stem after padding 240 -> 256, so the U-Net runs at 128 x 128
           (about 0.8 GMAC per network, 13x cheaper); an up-conv head returns to 256 and the output is
           cropped back to 240. Input and output stay 240 x 240 at 0.1 m.
+  compact-skip  compact plus a full-resolution skip: the network's own input through one 3x3 convolution
+          (8 channels, ReLU) at 256 x 256, concatenated with the up-sampled features before the head's
+          3x3 convolution (FullResHead): the head sees the input cell by cell, where the decoder's
+          features are shared by each 2 x 2 block. 0.09 GMAC more per network (2.61 against 2.43 GMAC
+          for both). `widen_state_dict` turns compact weights into
+          compact-skip weights with the same outputs, to train on from a compact model.
 
 Class channels everywhere: 0 = unknown (-1), 1 = free (0), 2 = occupied (1), i.e. channel = cell value + 1.
 """
@@ -36,10 +42,13 @@ class NetConfig:
     pad_to: int = 240         # input padded (with "unknown") to this size before the stem
     embed_dim: int = 128      # instruction embedding width
     heatmap_sigma_cells: float = 5.0  # Gaussian target for G2, standard deviation in 0.1 m cells
+    full_res_skip: int = 0    # stride-2 stem only: channels of a full-resolution branch of the input into the head
 
     def to_json(self):
         d = dataclasses.asdict(self)
         d["widths"] = list(self.widths)
+        if not self.full_res_skip:
+            del d["full_res_skip"]  # configs without the branch keep their recorded form
         return d
 
     @staticmethod
@@ -52,6 +61,8 @@ class NetConfig:
 CONFIGS = {
     "paper": NetConfig(name="paper"),
     "compact": NetConfig(name="compact", widths=(16, 32, 64, 128), bottleneck=256, stem_stride=2, pad_to=256),
+    "compact-skip": NetConfig(name="compact-skip", widths=(16, 32, 64, 128), bottleneck=256, stem_stride=2,
+                              pad_to=256, full_res_skip=8),
 }
 
 
@@ -138,6 +149,26 @@ class UpConv(nn.Module):
         return self.conv(F.interpolate(x, scale_factor=2.0, mode="nearest"))
 
 
+class FullResHead(nn.Module):
+    """The compact-skip head: up-sample the decoder's output 2x, concatenate a full-resolution branch of the
+    network's input, 3x3 conv + ReLU, 1x1 conv to the outputs.
+
+    The head convolution's input channels are the decoder's w0 first, then the branch's; with the branch's
+    slice of that weight at zero the head equals compact's UpConv head (widen_state_dict).
+    """
+
+    def __init__(self, w0, in_channels, skip_channels, out_channels):
+        super().__init__()
+        self.skip = nn.Sequential(nn.Conv2d(in_channels, skip_channels, 3, padding=1), nn.ReLU(inplace=True))
+        self.conv = nn.Conv2d(w0 + skip_channels, w0, 3, padding=1)
+        self.out = nn.Conv2d(w0, out_channels, 1)
+
+    def forward(self, x, full_res_input):
+        x = F.interpolate(x, scale_factor=2.0, mode="nearest")
+        x = torch.cat([x, self.skip(full_res_input)], dim=1)
+        return self.out(F.relu(self.conv(x)))
+
+
 class FilmUNet(nn.Module):
     """U-Net with FiLM on every encoder and decoder block."""
 
@@ -167,17 +198,24 @@ class FilmUNet(nn.Module):
             self.up.append(UpConv(cin, c))
             self.dec.append(ConvBlock(2 * c, c, e))
             cin = c
-        if cfg.stem_stride == 2:
+        if cfg.full_res_skip and cfg.stem_stride != 2:
+            raise ValueError(f"config {cfg.name}: full_res_skip needs the stride-2 stem")
+        if cfg.full_res_skip:
+            self.head = FullResHead(w[0], in_channels, cfg.full_res_skip, out_channels)
+        elif cfg.stem_stride == 2:
             self.head = nn.Sequential(UpConv(w[0], w[0]), nn.ReLU(inplace=True), nn.Conv2d(w[0], out_channels, 1))
         else:
             self.head = nn.Conv2d(w[0], out_channels, 1)
 
     def output_conv(self):
         """The final 1x1 convolution (its bias sets the initial output level)."""
+        if isinstance(self.head, FullResHead):
+            return self.head.out
         return self.head[-1] if isinstance(self.head, nn.Sequential) else self.head
 
     def forward(self, x, enc):
         emb = self.embed(enc)
+        full_res = x
         x = self.stem(x)
         skips = []
         for block in self.enc:
@@ -187,7 +225,41 @@ class FilmUNet(nn.Module):
         x = self.bottleneck(x, emb)
         for up, block, skip in zip(self.up, self.dec, reversed(skips)):
             x = block(torch.cat([up(x), skip], dim=1), emb)
+        if isinstance(self.head, FullResHead):
+            return self.head(x, full_res)
         return self.head(x)
+
+
+def widen_state_dict(state, cfg: NetConfig, seed=0):
+    """A Forecaster state dict of compact (the UpConv head) -> one of `cfg` (compact-skip) with equal outputs.
+
+    Everything but the heads is copied. Each head's 3x3 convolution keeps its weights on the decoder's
+    channels and gets zeros on the branch's; its bias and the 1x1 convolution are copied; the branch's own
+    convolution is drawn as PyTorch initialises it (seeded), so it learns as soon as the zeros move.
+    """
+    torch.manual_seed(seed)
+    out = Forecaster(cfg).state_dict()
+    w0 = cfg.widths[0]
+    for k, v in state.items():
+        net, _, rest = k.partition(".head.")
+        if not rest:
+            if k not in out or out[k].shape != v.shape:
+                raise ValueError(f"widen_state_dict: {k} {tuple(v.shape)} has no counterpart in {cfg.name}")
+            out[k] = v.clone()
+            continue
+        # compact's head: 0 = UpConv (its .conv), 2 = the 1x1 convolution
+        target = {"0.conv.weight": "conv.weight", "0.conv.bias": "conv.bias",
+                  "2.weight": "out.weight", "2.bias": "out.bias"}.get(rest)
+        if target is None:
+            raise ValueError(f"widen_state_dict: {k} is not a compact head parameter")
+        tk = f"{net}.head.{target}"
+        if target == "conv.weight":
+            widened = torch.zeros_like(out[tk])
+            widened[:, :w0] = v
+            out[tk] = widened
+        else:
+            out[tk] = v.clone()
+    return out
 
 
 def one_hot_grid(cells):

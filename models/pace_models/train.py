@@ -26,6 +26,7 @@ them.
 """
 import argparse
 import contextlib
+import dataclasses
 import csv
 import json
 import math
@@ -255,8 +256,9 @@ def main(argv=None):
     ap.add_argument("--bf16", default="auto", choices=["auto", "on", "off"])
     ap.add_argument("--init-from", default=None,
                     help="start a new run from these weights (an exported weights.pt, best.pt, last.pt or "
-                         "checkpoint.pt of the same --config) instead of a random initialisation; the optimiser "
-                         "starts fresh. Ignored when the run resumes from its own checkpoint")
+                         "checkpoint.pt of the same --config, or of compact for compact-skip: widened to the same "
+                         "outputs) instead of a random initialisation; the optimiser starts fresh. Ignored when "
+                         "the run resumes from its own checkpoint")
     ap.add_argument("--checkpoint-every", type=int, default=200, help="steps between checkpoints")
     ap.add_argument("--val-samples", type=int, default=256)
     ap.add_argument("--log-every", type=int, default=20)
@@ -316,10 +318,15 @@ def main(argv=None):
         print(f"resumed at step {state['step']} (epoch {state['epoch']}, position {state['pos']})", flush=True)
     elif args.init_from:
         init = torch.load(args.init_from, map_location=device)
-        if "model" not in init or init.get("config") != cfg.to_json():
+        init_state = init.get("model") if isinstance(init, dict) else None
+        if init_state is not None and cfg.full_res_skip and init.get("config") == dataclasses.replace(
+                cfg, name="compact", full_res_skip=0).to_json():
+            # compact weights into compact-skip: the same outputs to start from (networks.widen_state_dict)
+            init_state = networks.widen_state_dict(init_state, cfg, seed=args.seed)
+        elif init_state is None or init.get("config") != cfg.to_json():
             sys.exit(f"--init-from {args.init_from}: not weights of config {args.config} "
-                     f"(its config: {init.get('config')})")
-        model.load_state_dict(init["model"])
+                     f"(its config: {init.get('config') if isinstance(init, dict) else None})")
+        model.load_state_dict(init_state)
         print(f"initialised from {args.init_from}", flush=True)
     with open(os.path.join(args.out, "run.json"), "w") as f:
         json.dump({"args": vars(args), "config": cfg.to_json(), "data_manifest_sha256": dataset.manifest_hash(args.data),

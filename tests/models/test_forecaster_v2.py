@@ -26,6 +26,12 @@ Expected values, derived by hand:
   main cells carry weight (the others exp(-55) ~ 1e-24), so the result is their centroid: row 100,
   col 100.5 -> x = (100.5 + 0.5 - 120) * 0.1 = -1.9 m, y = (100 + 0.5 - 120) * 0.1 = -1.95 m. The global
   softmax mean sits between the peaks, 9 * e^-0.1 / (2 + 9 e^-0.1) = 80% of the way to the second one.
+- compact-skip (networks.FullResHead): the branch's 3x3 convolution and the head's 3x3 convolution make a
+  5 x 5 receptive field at full resolution, and the 1x1 output adds none, so with the decoder's features
+  held fixed, changing input cell (r, c) changes the head's output exactly on rows r-2..r+2 and columns
+  c-2..c+2 (with random weights every one of those 25 cells moves). widen_state_dict puts zeros on the
+  branch's slice of the head convolution, so each output is the compact model's: the zero terms add
+  nothing to the sums.
 """
 import os
 import sys
@@ -319,6 +325,59 @@ class RecalibrateBatchNormTest(unittest.TestCase):
         self.assertAlmostEqual(float(bn2.running_var), 2.5 / (2.5 + eps), places=6)
         self.assertFalse(model.training or bn1.training or bn2.training)
         self.assertEqual((bn1.momentum, bn2.momentum), (0.1, 0.1))
+
+
+class FullResSkipTest(unittest.TestCase):
+    def test_branch_reaches_exactly_the_5x5_around_a_cell(self):
+        torch.manual_seed(0)
+        head = networks.FullResHead(4, 3, 8, 3).eval()
+        x = torch.randn(1, 4, 8, 8)
+        inp = torch.randn(1, 3, 16, 16)
+        changed = inp.clone()
+        changed[0, :, 7, 9] += 1.0
+        with torch.no_grad():
+            diff = (head(x, changed) - head(x, inp)).abs().amax(dim=1)[0]
+        moved = torch.nonzero(diff > 1e-6).tolist()
+        self.assertEqual(moved, [[r, c] for r in range(5, 10) for c in range(7, 12)])
+
+    def test_widened_compact_weights_give_the_compact_outputs(self):
+        torch.manual_seed(1)
+        compact = networks.Forecaster(networks.CONFIGS["compact"]).eval()
+        for m in compact.modules():
+            if isinstance(m, networks.FiLM):
+                torch.nn.init.normal_(m.proj.weight, std=0.05)
+        cfg = networks.CONFIGS["compact-skip"]
+        skip = networks.Forecaster(cfg).eval()
+        skip.load_state_dict(networks.widen_state_dict(compact.state_dict(), cfg))
+        rng = np.random.default_rng(3)
+        level1 = torch.from_numpy(rng.integers(-1, 2, size=(2, 240, 240)).astype(np.int8))
+        enc = torch.rand(2, encoding.ENCODING_SIZE)
+        with torch.no_grad():
+            want = compact(networks.one_hot_grid(level1), enc)
+            got = skip(networks.one_hot_grid(level1), enc)
+        for w, g in zip(want, got):
+            self.assertLess(float((w - g).abs().max()), 1e-5)
+        head = skip.map_net.head
+        self.assertEqual(float(head.conv.weight[:, cfg.widths[0]:].abs().max()), 0.0)
+        self.assertGreater(float(head.skip[0].weight.abs().max()), 0.0)  # the branch can learn
+
+    def test_widen_refuses_what_is_not_a_compact_model(self):
+        cfg = networks.CONFIGS["compact-skip"]
+        state = networks.Forecaster(networks.CONFIGS["compact"]).state_dict()
+        state["map_net.head.1.weight"] = torch.zeros(1)
+        with self.assertRaisesRegex(ValueError, "not a compact head parameter"):
+            networks.widen_state_dict(state, cfg)
+        paper = networks.Forecaster(networks.CONFIGS["paper"]).state_dict()
+        with self.assertRaisesRegex(ValueError, "no counterpart"):
+            networks.widen_state_dict(paper, cfg)
+
+    def test_configs_record_the_branch_only_where_it_is(self):
+        self.assertNotIn("full_res_skip", networks.CONFIGS["compact"].to_json())
+        d = networks.CONFIGS["compact-skip"].to_json()
+        self.assertEqual(d["full_res_skip"], 8)
+        self.assertEqual(networks.NetConfig.from_json(d), networks.CONFIGS["compact-skip"])
+        with self.assertRaisesRegex(ValueError, "stride-2 stem"):
+            networks.FilmUNet(networks.NetConfig(name="x", full_res_skip=4), 3, 3)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,8 @@ Expected values, derived:
   {-1, 0, 1}, and the unknown-filled border of the probabilities is the same values.
 - In bfloat16 (8 bits of mantissa) the classes agree on at least 99% of the cells of a trained-like
   random model and the heatmap within 0.05.
+- The same three hold for compact-skip (its full-resolution branch given non-zero weights), whose graph adds
+  the branch on the padded input inside each network.
 """
 import os
 import sys
@@ -38,9 +40,11 @@ class FilmChannelsLastTest(unittest.TestCase):
 
 
 class ServingForecasterTest(unittest.TestCase):
+    CONFIG = "compact"
+
     def setUp(self):
         torch.manual_seed(5)
-        self.model = networks.Forecaster(networks.CONFIGS["compact"]).eval()
+        self.model = networks.Forecaster(networks.CONFIGS[self.CONFIG]).eval()
         for m in self.model.modules():
             if isinstance(m, torch.nn.BatchNorm2d):
                 m.running_mean.uniform_(-0.1, 0.1)
@@ -74,6 +78,10 @@ class ServingForecasterTest(unittest.TestCase):
         networks.ServingForecaster(self.model, torch.bfloat16)
         self.assertTrue(all(p.dtype == torch.float32 for p in self.model.parameters()))
         self.assertFalse(any(m.serving for m in self.model.modules() if isinstance(m, networks.FiLM)))
+
+
+class ServingForecasterSkipTest(ServingForecasterTest):
+    CONFIG = "compact-skip"
 
 
 if __name__ == "__main__":
