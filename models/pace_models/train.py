@@ -218,6 +218,35 @@ CURVE_FIELDS = ("val_loss", "val_free_iou_forecast", "val_occupied_iou_forecast"
                 "val_subgoal_within_1m", "val_subgoal_err_median_m_soft", "val_subgoal_within_1m_soft")
 
 
+def lr_at(step, total_steps, base_lr, decay_steps):
+    """The learning rate of the update from `step` to step + 1: constant, then over the last `decay_steps`
+    steps of the run linearly down to base_lr / decay_steps for the last update (0: constant throughout)."""
+    if decay_steps <= 0:
+        return base_lr
+    return base_lr * min(1.0, (total_steps - step) / decay_steps)
+
+
+def decay_conflict(step, old, new):
+    """Why a run at `step` cannot resume with schedule `new` = (total_steps, decay_steps) after `old`, or None.
+
+    The schedules agree on every step done so far when both were still constant up to `step`, or when they are
+    the same schedule: only then does the resumed run equal an uninterrupted one.
+    """
+    if old == new:
+        return None
+    (old_total, old_decay), (new_total, new_decay) = old, new
+    started = [t - d for t, d in (old, new) if d > 0 and step > t - d]
+    if started:
+        return (f"its learning-rate decay (--lr-decay-steps {old_decay} of {old_total} steps) and the new one "
+                f"(--lr-decay-steps {new_decay} of {new_total}) differ on steps already done (it is at step {step})")
+    return None
+
+
+def run_total_steps(args, train_samples):
+    total = (train_samples // args.batch_size) * args.epochs
+    return min(total, args.max_steps) if args.max_steps else total
+
+
 def save_checkpoint(path, model, opt, state, cfg, args):
     tmp = path + ".tmp"
     torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "state": state,
@@ -234,6 +263,10 @@ def main(argv=None):
     ap.add_argument("--max-steps", type=int, default=0, help="stop after this many steps in total (0 = no limit)")
     ap.add_argument("--batch-size", type=int, default=8)
     ap.add_argument("--lr", type=float, default=1e-4)
+    ap.add_argument("--lr-decay-steps", type=int, default=0,
+                    help="decay the learning rate linearly towards 0 over the run's last N steps (of --max-steps, "
+                         "else of --epochs); 0: constant. A run may resume with another N or --max-steps as long "
+                         "as neither decay had begun")
     ap.add_argument("--cond-dropout", type=float, default=0.1)
     ap.add_argument("--subgoal-loss", default="mse", choices=subgoal.LOSSES,
                     help="G2 heatmap loss (subgoal.py): mse (the paper's), spatial-ce or focal")
@@ -276,6 +309,8 @@ def main(argv=None):
         ap.error(f"--class-weights {args.class_weights}: three positive weights (unknown, free, occupied)")
     if not 0.0 < args.known_cell_weight <= 1.0:
         ap.error(f"--known-cell-weight {args.known_cell_weight}: in (0, 1]")
+    if args.lr_decay_steps < 0:
+        ap.error(f"--lr-decay-steps {args.lr_decay_steps}: a number of steps, 0 for none")
 
     if args.threads > 0:
         torch.set_num_threads(args.threads)
@@ -315,6 +350,10 @@ def main(argv=None):
         model.load_state_dict(ck["model"])
         opt.load_state_dict(ck["optimizer"])
         state = ck["state"]
+        why = decay_conflict(state["step"], tuple(state.get("lr_schedule", (0, 0))),
+                             (run_total_steps(args, len(train)), args.lr_decay_steps))
+        if why:
+            sys.exit(f"{ckpt_path}: {why}")
         print(f"resumed at step {state['step']} (epoch {state['epoch']}, position {state['pos']})", flush=True)
     elif args.init_from:
         init = torch.load(args.init_from, map_location=device)
@@ -336,10 +375,8 @@ def main(argv=None):
     metrics_path = os.path.join(args.out, "metrics.csv")
     curves_path = os.path.join(args.out, "curves.csv")
     curve_steps = trim_curves(curves_path, state["step"])
-    steps_per_epoch = len(train) // args.batch_size
-    total_steps = steps_per_epoch * args.epochs
-    if args.max_steps:
-        total_steps = min(total_steps, args.max_steps)
+    total_steps = run_total_steps(args, len(train))
+    state["lr_schedule"] = (total_steps, args.lr_decay_steps)
     model.train()
     t0, done_since = time.time(), 0
     running = {}
@@ -367,6 +404,8 @@ def main(argv=None):
             loss, parts, _ = losses(model, batch, device, cfg, args, gen, autocast)
             opt.zero_grad(set_to_none=True)
             loss.backward()
+            for group in opt.param_groups:
+                group["lr"] = lr_at(state["step"], total_steps, args.lr, args.lr_decay_steps)
             opt.step()
             state["step"] += 1
             state["pos"] += args.batch_size

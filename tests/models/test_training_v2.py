@@ -81,6 +81,9 @@ class TrainingV2Test(unittest.TestCase):
         for other in (["--class-weights", "1,2,5"], ["--known-cell-weight", "1"]):
             with self.subTest(other), self.assertRaises(SystemExit):
                 train.main(self.common(run, "focal") + other + ["--max-steps", "8"])
+        # A learning-rate decay that would have begun before step 6 (8 - 4 = 4) is refused.
+        with self.assertRaises(SystemExit):
+            train.main(self.common(run, "focal") + ["--max-steps", "8", "--lr-decay-steps", "4"])
 
         png_path = os.path.join(self.work, "curves.png")
         self.assertEqual(plot_curves.main(list(runs.values()) + ["--out", png_path]), 0)
@@ -98,6 +101,20 @@ class TrainingV2Test(unittest.TestCase):
                 m = json.load(f)
             self.assertEqual(m["decode"], decode)
             self.assertEqual([r["row"] for r in m["rows"]][-1], "model")
+
+    def test_learning_rate_schedule_by_hand(self):
+        """lr_at over 10 steps with a decay of 4: steps 0..6 at the base rate, then (10 - s) / 4 of it:
+        0.75, 0.5, 0.25 for steps 7, 8, 9. decay_conflict: a run at step 6 may take a decay that starts at
+        step 8 (12 - 4) or not at all, not one that started at step 4 (10 - 6), nor drop one that began."""
+        self.assertEqual([train.lr_at(s, 10, 2.0, 4) for s in range(10)],
+                         [2.0] * 7 + [1.5, 1.0, 0.5])
+        self.assertEqual(train.lr_at(9, 10, 2.0, 0), 2.0)
+        self.assertIsNone(train.decay_conflict(6, (10, 0), (12, 4)))
+        self.assertIsNone(train.decay_conflict(6, (10, 0), (20, 0)))
+        self.assertIsNone(train.decay_conflict(6, (10, 4), (10, 4)))
+        self.assertIn("differ on steps already done", train.decay_conflict(6, (10, 0), (10, 6)))
+        self.assertIsNotNone(train.decay_conflict(6, (10, 6), (10, 0)))
+        self.assertIsNotNone(train.decay_conflict(6, (10, 6), (12, 6)))
 
     def test_init_from_starts_a_new_run_from_given_weights(self):
         """--init-from loads the weights into a fresh run (learning rate 0: one step leaves the parameters
