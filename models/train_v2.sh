@@ -13,12 +13,13 @@
 #   DATA (data/pace-v2)  RUN (runs/v2-$LOSS)  WORLDS (2000)  SAMPLES_PER_WORLD (16)  DATA_SEED (2026)
 #   LOSS (mse | spatial-ce | focal)  MIRROR (0.5)  KNOWN_CELL_WEIGHT (0.1)  CLASS_WEIGHTS (1,2,5)
 #   CONFIG (compact)  EPOCHS (6)  BATCH (8)  LR (3e-4)  INIT_FROM (none: weights.pt to continue from)
+#   LR_DECAY_STEPS (a fifth of the run's steps: the learning rate falls linearly to 0 over them; 0 = constant)
 #   RECAL_SAMPLES (1024: training records for the BatchNorm re-estimation)
 #   EVAL_EVERY (500)  VAL_SAMPLES (256)  CHECKPOINT_EVERY (200)  MAX_STEPS (0 = no limit)  SEED (1)
 #   THREADS (0 = all cores)  DEVICE (auto: CUDA when present)  PYTHON (/usr/bin/python3)
 #   DATAGEN (build/release/bin/pace-datagen; built from the sim-only configuration when missing)
 # A setting that changes training (LOSS, MIRROR, KNOWN_CELL_WEIGHT, CLASS_WEIGHTS, CONFIG) must stay the same across resumes of one RUN;
-# train.py refuses a mismatch.
+# train.py refuses a mismatch, and a change of EPOCHS, MAX_STEPS or LR_DECAY_STEPS once the decay has begun.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -37,6 +38,7 @@ CONFIG="${CONFIG:-compact}"
 EPOCHS="${EPOCHS:-6}"
 BATCH="${BATCH:-8}"
 LR="${LR:-3e-4}"
+LR_DECAY_STEPS="${LR_DECAY_STEPS:-}"
 EVAL_EVERY="${EVAL_EVERY:-500}"
 VAL_SAMPLES="${VAL_SAMPLES:-256}"
 CHECKPOINT_EVERY="${CHECKPOINT_EVERY:-200}"
@@ -62,13 +64,22 @@ echo "== data: $WORLDS worlds x $SAMPLES_PER_WORLD poses, seed $DATA_SEED -> $DA
 "$DATAGEN" --worlds "$WORLDS" --seed "$DATA_SEED" --samples-per-world "$SAMPLES_PER_WORLD" \
     --threads "$datagen_threads" --out "$DATA"
 
-echo "== train: config $CONFIG, subgoal loss $LOSS, mirror $MIRROR, known-cell weight $KNOWN_CELL_WEIGHT -> $RUN"
+if [[ -z "$LR_DECAY_STEPS" ]]; then
+  # A fifth of the run: the decay paid more than the constant steps before it (bench/results/forecaster-lr-decay).
+  train_records="$(PYTHONPATH=models${PYTHONPATH:+:$PYTHONPATH} "$PYTHON" -c \
+      "import sys; from pace_models import dataset; print(len(dataset.Split(sys.argv[1], 'train')))" "$DATA")"
+  total_steps=$(( train_records / BATCH * EPOCHS ))
+  (( MAX_STEPS > 0 && MAX_STEPS < total_steps )) && total_steps=$MAX_STEPS
+  LR_DECAY_STEPS=$(( total_steps / 5 ))
+fi
+
+echo "== train: config $CONFIG, subgoal loss $LOSS, mirror $MIRROR, known-cell weight $KNOWN_CELL_WEIGHT, lr $LR decaying over the last $LR_DECAY_STEPS steps -> $RUN"
 init=()
 [[ -n "$INIT_FROM" ]] && init=(--init-from "$INIT_FROM")
 PYTHONPATH=models${PYTHONPATH:+:$PYTHONPATH} "$PYTHON" -m pace_models.train --data "$DATA" --out "$RUN" \
     --config "$CONFIG" --subgoal-loss "$LOSS" --mirror "$MIRROR" --known-cell-weight "$KNOWN_CELL_WEIGHT" \
     --class-weights "$CLASS_WEIGHTS" --epochs "$EPOCHS" --batch-size "$BATCH" \
-    --lr "$LR" --eval-every "$EVAL_EVERY" --val-samples "$VAL_SAMPLES" --checkpoint-every "$CHECKPOINT_EVERY" \
+    --lr "$LR" --lr-decay-steps "$LR_DECAY_STEPS" --eval-every "$EVAL_EVERY" --val-samples "$VAL_SAMPLES" --checkpoint-every "$CHECKPOINT_EVERY" \
     --max-steps "$MAX_STEPS" --seed "$SEED" --threads "$THREADS" --device "$DEVICE" "${init[@]}"
 
 PYTHONPATH=models${PYTHONPATH:+:$PYTHONPATH} "$PYTHON" -m pace_models.plot_curves "$RUN" --out "$RUN/curves.png"
