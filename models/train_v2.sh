@@ -13,7 +13,8 @@
 #   DATA (data/pace-v2)  RUN (runs/v2-$LOSS)  WORLDS (2000)  SAMPLES_PER_WORLD (16)  DATA_SEED (2026)
 #   LOSS (mse | spatial-ce | focal)  MIRROR (0.5)  KNOWN_CELL_WEIGHT (0.1)  CLASS_WEIGHTS (1,2,5)
 #   CONFIG (compact)  EPOCHS (6)  BATCH (8)  LR (3e-4)  INIT_FROM (none: weights.pt to continue from)
-#   LR_DECAY_STEPS (a fifth of the run's steps: the learning rate falls linearly to 0 over them; 0 = constant)
+#   LR_DECAY_STEPS (20%: the learning rate falls linearly to 0 over the run's last fifth; a number of steps,
+#   or 0 = constant)
 #   RECAL_SAMPLES (1024: training records for the BatchNorm re-estimation)
 #   EVAL_EVERY (500)  VAL_SAMPLES (256)  CHECKPOINT_EVERY (200)  MAX_STEPS (0 = no limit)  SEED (1)
 #   THREADS (0 = all cores)  DEVICE (auto: CUDA when present)  PYTHON (/usr/bin/python3)
@@ -38,7 +39,7 @@ CONFIG="${CONFIG:-compact}"
 EPOCHS="${EPOCHS:-6}"
 BATCH="${BATCH:-8}"
 LR="${LR:-3e-4}"
-LR_DECAY_STEPS="${LR_DECAY_STEPS:-}"
+LR_DECAY_STEPS="${LR_DECAY_STEPS:-20%}"
 EVAL_EVERY="${EVAL_EVERY:-500}"
 VAL_SAMPLES="${VAL_SAMPLES:-256}"
 CHECKPOINT_EVERY="${CHECKPOINT_EVERY:-200}"
@@ -64,16 +65,9 @@ echo "== data: $WORLDS worlds x $SAMPLES_PER_WORLD poses, seed $DATA_SEED -> $DA
 "$DATAGEN" --worlds "$WORLDS" --seed "$DATA_SEED" --samples-per-world "$SAMPLES_PER_WORLD" \
     --threads "$datagen_threads" --out "$DATA"
 
-if [[ -z "$LR_DECAY_STEPS" ]]; then
-  # A fifth of the run: the decay paid more than the constant steps before it (bench/results/forecaster-lr-decay).
-  train_records="$(PYTHONPATH=models${PYTHONPATH:+:$PYTHONPATH} "$PYTHON" -c \
-      "import sys; from pace_models import dataset; print(len(dataset.Split(sys.argv[1], 'train')))" "$DATA")"
-  total_steps=$(( train_records / BATCH * EPOCHS ))
-  (( MAX_STEPS > 0 && MAX_STEPS < total_steps )) && total_steps=$MAX_STEPS
-  LR_DECAY_STEPS=$(( total_steps / 5 ))
-fi
-
-echo "== train: config $CONFIG, subgoal loss $LOSS, mirror $MIRROR, known-cell weight $KNOWN_CELL_WEIGHT, lr $LR decaying over the last $LR_DECAY_STEPS steps -> $RUN"
+# The last fifth decays by default: the decay paid more than the constant steps before it
+# (bench/results/forecaster-lr-decay).
+echo "== train: config $CONFIG, subgoal loss $LOSS, mirror $MIRROR, known-cell weight $KNOWN_CELL_WEIGHT, lr $LR decaying over the last $LR_DECAY_STEPS of the steps -> $RUN"
 init=()
 [[ -n "$INIT_FROM" ]] && init=(--init-from "$INIT_FROM")
 PYTHONPATH=models${PYTHONPATH:+:$PYTHONPATH} "$PYTHON" -m pace_models.train --data "$DATA" --out "$RUN" \

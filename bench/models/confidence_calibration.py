@@ -20,24 +20,10 @@ import torch
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "models"))
 
-from pace_models import dataset, encoding  # noqa: E402
+from pace_models import dataset, encoding, eval_forecast  # noqa: E402
 
 BINS = (0.0, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 0.99, 1.0001)
 THRESHOLDS = (0.0, 0.6, 0.8, 0.9, 0.95, 0.99)
-
-
-def near_mask(occupied, radius_cells):
-    """Cells within radius_cells (Euclidean, cell centres) of an occupied cell: a dilation by a disc."""
-    out = occupied.copy()
-    r = int(np.floor(radius_cells))
-    h, w = occupied.shape
-    for dr in range(-r, r + 1):
-        for dc in range(-r, r + 1):
-            if dr * dr + dc * dc > radius_cells * radius_cells or (dr == 0 and dc == 0):
-                continue
-            src = occupied[max(0, -dr):h - max(0, dr), max(0, -dc):w - max(0, dc)]
-            out[max(0, dr):h - max(0, -dr), max(0, dc):w - max(0, -dc)] |= src
-    return out
 
 
 def main(argv=None):
@@ -70,7 +56,7 @@ def main(argv=None):
                 region = b["level1"][j] == -1
                 truth = b["level2"][j]
                 pred_free = region & (level2[j] == 0)
-                close = near_mask(truth == 1, radius_cells)
+                close = eval_forecast.near_mask(truth == 1, radius_cells)
                 free_region += int(np.sum(region & (truth == 0)))
                 which = np.digitize(confidence[j][pred_free], BINS) - 1
                 t = truth[pred_free]

@@ -9,7 +9,7 @@ The records are --samples evenly spaced over the split (for val, the fixed subse
 curves). The forecast region is the cells Level-1 leaves unknown; IoU is summed over the records, with
 pace-eval-forecast's per-class counts (eval_forecast.class_inter_union). For each bias b the occupied logit is raised by b before the argmax: b > 0 asks
 whether walls are in the network's probabilities but lose the argmax. "Occupied IoU within 1 cell": a
-predicted wall cell counts as a hit when a true wall is within one cell (4-neighbourhood), and a true wall
+predicted wall cell counts as a hit when a true wall is within one cell (4-neighbourhood, eval_forecast.near_mask), and a true wall
 as found when a predicted one is; intersection = the smaller of the two hit counts, union = predicted +
 true - intersection. It says whether the walls are there but one cell off.
 """
@@ -21,19 +21,9 @@ import numpy as np
 import torch
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "models"))
-from pace_models import dataset, encoding, eval_forecast, export, networks  # noqa: E402
+from pace_models import dataset, eval_forecast, export, networks, train  # noqa: E402
 
 BIASES = (0.0, 0.5, 1.0, 1.5, 2.0, 3.0)
-
-
-def dilate4(m):
-    """m or any of its 4 neighbours (no wrap-around)."""
-    out = m.copy()
-    out[1:] |= m[:-1]
-    out[:-1] |= m[1:]
-    out[:, 1:] |= m[:, :-1]
-    out[:, :-1] |= m[:, 1:]
-    return out
 
 
 class Probe:
@@ -56,7 +46,7 @@ class Probe:
             self.inter[i] += inter
             self.union[i] += union
             p, t = (pred == 1) & region, (truth == 1) & region
-            hit = min(np.sum(p & dilate4(t)), np.sum(t & dilate4(p)))
+            hit = min(np.sum(p & eval_forecast.near_mask(t, 1)), np.sum(t & eval_forecast.near_mask(p, 1)))
             self.tol_inter[i] += hit
             self.tol_union[i] += np.sum(p) + np.sum(t) - hit
         prob = torch.softmax(torch.from_numpy(logits), 0).numpy()[2]
@@ -97,8 +87,7 @@ def main(argv=None):
     with torch.no_grad():
         for s in range(0, len(idx), args.batch_size):
             b = split.batch(idx[s:s + args.batch_size])
-            level1 = torch.from_numpy(b["level1"].astype(np.int64))
-            enc = torch.from_numpy(encoding.encode_batch(b["instructions"]))
+            level1, _, enc = train.to_tensors(b, "cpu")
             logits, _ = model(networks.one_hot_grid(level1), enc)
             logits = logits.float().numpy()
             for j in range(len(logits)):

@@ -63,6 +63,21 @@ def heuristic_subgoal(level1, triples, g1):
     return xy[best]
 
 
+def near_mask(occupied, radius_cells):
+    """Cells within radius_cells (Euclidean, cell centres) of an occupied cell: a dilation by a disc (radius 1:
+    the cell and its 4 neighbours). No wrap-around."""
+    out = occupied.copy()
+    r = int(np.floor(radius_cells))
+    h, w = occupied.shape
+    for dr in range(-r, r + 1):
+        for dc in range(-r, r + 1):
+            if dr * dr + dc * dc > radius_cells * radius_cells or (dr == 0 and dc == 0):
+                continue
+            src = occupied[max(0, -dr):h - max(0, dr), max(0, -dc):w - max(0, dc)]
+            out[max(0, dr):h - max(0, -dr), max(0, dc):w - max(0, -dc)] |= src
+    return out
+
+
 def class_inter_union(pred, truth, mask=None):
     """Per class (unknown, free, occupied = -1, 0, 1): cells both grids give it, and cells either does,
     within mask (every cell when None). Two arrays of 3."""

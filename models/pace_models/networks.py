@@ -230,32 +230,38 @@ class FilmUNet(nn.Module):
         return self.head(x)
 
 
-def widen_state_dict(state, cfg: NetConfig, seed=0):
-    """A Forecaster state dict of compact (the UpConv head) -> one of `cfg` (compact-skip) with equal outputs.
+def widens_to(source_config, cfg: NetConfig):
+    """Whether weights recorded with `source_config` (a to_json dict) widen into `cfg` (widen_state_dict):
+    cfg has the full-resolution branch and is otherwise the source's compact config."""
+    return bool(cfg.full_res_skip) and source_config == dataclasses.replace(
+        cfg, name="compact", full_res_skip=0).to_json()
+
+
+def widen_state_dict(state, target):
+    """A Forecaster state dict of compact (the UpConv head) -> `target`'s shape (compact-skip) with equal
+    outputs. `target` is the compact-skip model's own state dict; it supplies the branch's initial weights.
 
     Everything but the heads is copied. Each head's 3x3 convolution keeps its weights on the decoder's
     channels and gets zeros on the branch's; its bias and the 1x1 convolution are copied; the branch's own
-    convolution is drawn as PyTorch initialises it (seeded), so it learns as soon as the zeros move.
+    convolution keeps target's initialisation, so it learns as soon as the zeros move.
     """
-    torch.manual_seed(seed)
-    out = Forecaster(cfg).state_dict()
-    w0 = cfg.widths[0]
+    out = {k: v.clone() for k, v in target.items()}
     for k, v in state.items():
         net, _, rest = k.partition(".head.")
         if not rest:
             if k not in out or out[k].shape != v.shape:
-                raise ValueError(f"widen_state_dict: {k} {tuple(v.shape)} has no counterpart in {cfg.name}")
+                raise ValueError(f"widen_state_dict: {k} {tuple(v.shape)} has no counterpart in the target")
             out[k] = v.clone()
             continue
         # compact's head: 0 = UpConv (its .conv), 2 = the 1x1 convolution
-        target = {"0.conv.weight": "conv.weight", "0.conv.bias": "conv.bias",
-                  "2.weight": "out.weight", "2.bias": "out.bias"}.get(rest)
-        if target is None:
+        target_key = {"0.conv.weight": "conv.weight", "0.conv.bias": "conv.bias",
+                      "2.weight": "out.weight", "2.bias": "out.bias"}.get(rest)
+        if target_key is None:
             raise ValueError(f"widen_state_dict: {k} is not a compact head parameter")
-        tk = f"{net}.head.{target}"
-        if target == "conv.weight":
+        tk = f"{net}.head.{target_key}"
+        if target_key == "conv.weight":
             widened = torch.zeros_like(out[tk])
-            widened[:, :w0] = v
+            widened[:, :v.shape[1]] = v
             out[tk] = widened
         else:
             out[tk] = v.clone()

@@ -26,7 +26,6 @@ them.
 """
 import argparse
 import contextlib
-import dataclasses
 import csv
 import json
 import math
@@ -235,11 +234,22 @@ def decay_conflict(step, old, new):
     if old == new:
         return None
     (old_total, old_decay), (new_total, new_decay) = old, new
-    started = [t - d for t, d in (old, new) if d > 0 and step > t - d]
-    if started:
+    if any(d > 0 and step > t - d for t, d in (old, new)):
         return (f"its learning-rate decay (--lr-decay-steps {old_decay} of {old_total} steps) and the new one "
                 f"(--lr-decay-steps {new_decay} of {new_total}) differ on steps already done (it is at step {step})")
     return None
+
+
+def resolve_decay_steps(spec, total_steps):
+    """--lr-decay-steps: a number of steps, or a share of the run's steps written "P%" (rounded down)."""
+    text = str(spec).strip()
+    try:
+        n = int(total_steps * float(text[:-1]) / 100.0) if text.endswith("%") else int(text)
+    except ValueError:
+        raise ValueError(f"--lr-decay-steps {spec}: a number of steps or a percentage of the run, e.g. 1200 or 20%")
+    if n < 0 or (text.endswith("%") and not 0.0 <= float(text[:-1]) <= 100.0):
+        raise ValueError(f"--lr-decay-steps {spec}: 0 or more steps, at most 100%")
+    return n
 
 
 def run_total_steps(args, train_samples):
@@ -263,10 +273,10 @@ def main(argv=None):
     ap.add_argument("--max-steps", type=int, default=0, help="stop after this many steps in total (0 = no limit)")
     ap.add_argument("--batch-size", type=int, default=8)
     ap.add_argument("--lr", type=float, default=1e-4)
-    ap.add_argument("--lr-decay-steps", type=int, default=0,
+    ap.add_argument("--lr-decay-steps", default="0",
                     help="decay the learning rate linearly towards 0 over the run's last N steps (of --max-steps, "
-                         "else of --epochs); 0: constant. A run may resume with another N or --max-steps as long "
-                         "as neither decay had begun")
+                         "else of --epochs), or the last P%% of them ('20%%'); 0: constant. A run may resume with "
+                         "another N or --max-steps as long as neither decay had begun")
     ap.add_argument("--cond-dropout", type=float, default=0.1)
     ap.add_argument("--subgoal-loss", default="mse", choices=subgoal.LOSSES,
                     help="G2 heatmap loss (subgoal.py): mse (the paper's), spatial-ce or focal")
@@ -309,8 +319,10 @@ def main(argv=None):
         ap.error(f"--class-weights {args.class_weights}: three positive weights (unknown, free, occupied)")
     if not 0.0 < args.known_cell_weight <= 1.0:
         ap.error(f"--known-cell-weight {args.known_cell_weight}: in (0, 1]")
-    if args.lr_decay_steps < 0:
-        ap.error(f"--lr-decay-steps {args.lr_decay_steps}: a number of steps, 0 for none")
+    try:
+        resolve_decay_steps(args.lr_decay_steps, 0)
+    except ValueError as e:
+        ap.error(str(e))
 
     if args.threads > 0:
         torch.set_num_threads(args.threads)
@@ -350,18 +362,18 @@ def main(argv=None):
         model.load_state_dict(ck["model"])
         opt.load_state_dict(ck["optimizer"])
         state = ck["state"]
+        total = run_total_steps(args, len(train))
         why = decay_conflict(state["step"], tuple(state.get("lr_schedule", (0, 0))),
-                             (run_total_steps(args, len(train)), args.lr_decay_steps))
+                             (total, resolve_decay_steps(args.lr_decay_steps, total)))
         if why:
             sys.exit(f"{ckpt_path}: {why}")
         print(f"resumed at step {state['step']} (epoch {state['epoch']}, position {state['pos']})", flush=True)
     elif args.init_from:
         init = torch.load(args.init_from, map_location=device)
         init_state = init.get("model") if isinstance(init, dict) else None
-        if init_state is not None and cfg.full_res_skip and init.get("config") == dataclasses.replace(
-                cfg, name="compact", full_res_skip=0).to_json():
-            # compact weights into compact-skip: the same outputs to start from (networks.widen_state_dict)
-            init_state = networks.widen_state_dict(init_state, cfg, seed=args.seed)
+        if init_state is not None and networks.widens_to(init.get("config"), cfg):
+            # compact weights into compact-skip: the same outputs to start from
+            init_state = networks.widen_state_dict(init_state, model.state_dict())
         elif init_state is None or init.get("config") != cfg.to_json():
             sys.exit(f"--init-from {args.init_from}: not weights of config {args.config} "
                      f"(its config: {init.get('config') if isinstance(init, dict) else None})")
@@ -376,7 +388,8 @@ def main(argv=None):
     curves_path = os.path.join(args.out, "curves.csv")
     curve_steps = trim_curves(curves_path, state["step"])
     total_steps = run_total_steps(args, len(train))
-    state["lr_schedule"] = (total_steps, args.lr_decay_steps)
+    decay_steps = resolve_decay_steps(args.lr_decay_steps, total_steps)
+    state["lr_schedule"] = (total_steps, decay_steps)
     model.train()
     t0, done_since = time.time(), 0
     running = {}
@@ -405,7 +418,7 @@ def main(argv=None):
             opt.zero_grad(set_to_none=True)
             loss.backward()
             for group in opt.param_groups:
-                group["lr"] = lr_at(state["step"], total_steps, args.lr, args.lr_decay_steps)
+                group["lr"] = lr_at(state["step"], total_steps, args.lr, decay_steps)
             opt.step()
             state["step"] += 1
             state["pos"] += args.batch_size

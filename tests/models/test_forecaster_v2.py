@@ -348,7 +348,9 @@ class FullResSkipTest(unittest.TestCase):
                 torch.nn.init.normal_(m.proj.weight, std=0.05)
         cfg = networks.CONFIGS["compact-skip"]
         skip = networks.Forecaster(cfg).eval()
-        skip.load_state_dict(networks.widen_state_dict(compact.state_dict(), cfg))
+        self.assertTrue(networks.widens_to(networks.CONFIGS["compact"].to_json(), cfg))
+        self.assertFalse(networks.widens_to(networks.CONFIGS["paper"].to_json(), cfg))
+        skip.load_state_dict(networks.widen_state_dict(compact.state_dict(), skip.state_dict()))
         rng = np.random.default_rng(3)
         level1 = torch.from_numpy(rng.integers(-1, 2, size=(2, 240, 240)).astype(np.int8))
         enc = torch.rand(2, encoding.ENCODING_SIZE)
@@ -362,14 +364,14 @@ class FullResSkipTest(unittest.TestCase):
         self.assertGreater(float(head.skip[0].weight.abs().max()), 0.0)  # the branch can learn
 
     def test_widen_refuses_what_is_not_a_compact_model(self):
-        cfg = networks.CONFIGS["compact-skip"]
+        target = networks.Forecaster(networks.CONFIGS["compact-skip"]).state_dict()
         state = networks.Forecaster(networks.CONFIGS["compact"]).state_dict()
         state["map_net.head.1.weight"] = torch.zeros(1)
         with self.assertRaisesRegex(ValueError, "not a compact head parameter"):
-            networks.widen_state_dict(state, cfg)
+            networks.widen_state_dict(state, target)
         paper = networks.Forecaster(networks.CONFIGS["paper"]).state_dict()
         with self.assertRaisesRegex(ValueError, "no counterpart"):
-            networks.widen_state_dict(paper, cfg)
+            networks.widen_state_dict(paper, target)
 
     def test_configs_record_the_branch_only_where_it_is(self):
         self.assertNotIn("full_res_skip", networks.CONFIGS["compact"].to_json())

@@ -109,6 +109,11 @@ class TrainingV2Test(unittest.TestCase):
         self.assertEqual([train.lr_at(s, 10, 2.0, 4) for s in range(10)],
                          [2.0] * 7 + [1.5, 1.0, 0.5])
         self.assertEqual(train.lr_at(9, 10, 2.0, 0), 2.0)
+        # "P%" is that share of the run's steps, rounded down: 20% of 10 is 2, 25% of 10 is 2.
+        self.assertEqual([train.resolve_decay_steps(s, 10) for s in ("4", 4, "20%", "25%", "0")], [4, 4, 2, 2, 0])
+        for bad in ("-1", "x", "120%"):
+            with self.assertRaises(ValueError):
+                train.resolve_decay_steps(bad, 10)
         self.assertIsNone(train.decay_conflict(6, (10, 0), (12, 4)))
         self.assertIsNone(train.decay_conflict(6, (10, 0), (20, 0)))
         self.assertIsNone(train.decay_conflict(6, (10, 4), (10, 4)))
