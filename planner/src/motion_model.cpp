@@ -72,8 +72,10 @@ Status MotionModel::Validate(const std::string& prefix) const {
 }
 
 Pose2D StepUnicycle(const Pose2D& pose, const Twist2D& u, double dt) {
-  return {pose.x + u.v * std::cos(pose.theta) * dt, pose.y + u.v * std::sin(pose.theta) * dt,
-          pose.theta + u.omega * dt};
+  const double phi = u.omega * dt;
+  const double heading = pose.theta + 0.5 * phi;
+  const double chord = u.v * dt * std::max(0.0, 1.0 - phi * phi * (1.0 / 24.0));
+  return {pose.x + chord * std::cos(heading), pose.y + chord * std::sin(heading), pose.theta + phi};
 }
 
 Pose2D StepModel(const MotionModel& model, const Pose2D& pose, const Control& u, double dt) {
@@ -291,16 +293,33 @@ void StepAverageBatch(const MotionModel& model, const Control& previous, double 
 }
 
 namespace {
-// One Euler step for n rows; the columns are distinct, which __restrict tells the vectoriser.
-void StepColumn(int n, float dt, const float* __restrict th_prev, const float* __restrict x_prev,
+// One step along the arc's chord (StepUnicycle) for n rows; the columns are distinct, which __restrict
+// tells the vectoriser. Always inlined, so that each clone of RolloutBatch vectorises it at its own width.
+__attribute__((always_inline)) inline void StepColumn(int n, float dt, const float* __restrict th_prev, const float* __restrict x_prev,
                 const float* __restrict y_prev, const float* __restrict v, const float* __restrict w,
                 float* __restrict x, float* __restrict y, float* __restrict th) {
   for (int i = 0; i < n; ++i) {
+    const float phi = dt * w[i];
     float s, c;
-    internal::FastSinCos(th_prev[i], &s, &c);
-    x[i] = x_prev[i] + dt * v[i] * c;
-    y[i] = y_prev[i] + dt * v[i] * s;
-    th[i] = th_prev[i] + dt * w[i];
+    internal::FastSinCos(th_prev[i] + 0.5f * phi, &s, &c);
+    const float chord = dt * v[i] * std::max(0.0f, 1.0f - phi * phi * (1.0f / 24.0f));
+    x[i] = x_prev[i] + chord * c;
+    y[i] = y_prev[i] + chord * s;
+    th[i] = th_prev[i] + phi;
+  }
+}
+// Column 0: every row starts from the same pose.
+__attribute__((always_inline)) inline void StepFirstColumn(int n, float dt, float x0, float y0, float th0, const float* __restrict v,
+                     const float* __restrict w, float* __restrict x, float* __restrict y,
+                     float* __restrict th) {
+  for (int i = 0; i < n; ++i) {
+    const float phi = dt * w[i];
+    float s, c;
+    internal::FastSinCos(th0 + 0.5f * phi, &s, &c);
+    const float chord = dt * v[i] * std::max(0.0f, 1.0f - phi * phi * (1.0f / 24.0f));
+    x[i] = x0 + chord * c;
+    y[i] = y0 + chord * s;
+    th[i] = th0 + phi;
   }
 }
 }  // namespace
@@ -312,12 +331,9 @@ void RolloutBatch(const Pose2D& start, double dt, const Eigen::ArrayXXf& v, cons
   const float fdt = static_cast<float>(dt);
   const Eigen::Index steps = v.cols();
   if (steps == 0 || n <= 0) return;
-  // Step 0 starts from the common pose: cos/sin once for all rows.
-  const float c0 = static_cast<float>(std::cos(start.theta)) * fdt;
-  const float s0 = static_cast<float>(std::sin(start.theta)) * fdt;
-  x.col(0).segment(k0, n) = static_cast<float>(start.x) + c0 * v.col(0).segment(k0, n);
-  y.col(0).segment(k0, n) = static_cast<float>(start.y) + s0 * v.col(0).segment(k0, n);
-  theta.col(0).segment(k0, n) = static_cast<float>(start.theta) + fdt * omega.col(0).segment(k0, n);
+  StepFirstColumn(n, fdt, static_cast<float>(start.x), static_cast<float>(start.y),
+                  static_cast<float>(start.theta), v.data() + k0, omega.data() + k0, x.data() + k0,
+                  y.data() + k0, theta.data() + k0);
   const Eigen::Index rows = v.rows();
   for (Eigen::Index t = 1; t < steps; ++t) {
     const Eigen::Index prev = (t - 1) * rows + k0, now = t * rows + k0;

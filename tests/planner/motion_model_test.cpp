@@ -14,28 +14,57 @@
 namespace pace::planner {
 namespace {
 
-TEST(MotionModelTest, UnicycleEulerStepByHand) {
-  // From (1, 2, pi/2) with v = 2, omega = 0.5, dt = 0.1: x += 2 cos(pi/2) 0.1 = 0, y += 2 * 1 * 0.1 = 0.2,
-  // theta += 0.05.
-  const Pose2D p = StepUnicycle({1.0, 2.0, M_PI / 2}, {2.0, 0.5}, 0.1);
-  EXPECT_NEAR(p.x, 1.0, 1e-12);
-  EXPECT_NEAR(p.y, 2.2, 1e-12);
-  EXPECT_NEAR(p.theta, M_PI / 2 + 0.05, 1e-12);
+TEST(MotionModelTest, UnicycleStepFollowsTheArcByHand) {
+  // From (1, 2, pi/2) with v = 2, omega = 0.5, dt = 0.1 the robot drives 0.2 m of a circle of radius
+  // v / omega = 4 and turns phi = 0.05. Closed form of the arc from heading a to b = a + phi:
+  // x += R (sin b - sin a), y -= R (cos b - cos a). The chord step has its direction exactly and its
+  // length to 0.2 phi^4 / 1920 (3e-9 m).
+  const double r = 4.0, a = M_PI / 2, b = a + 0.05;
+  const Pose2D p = StepUnicycle({1.0, 2.0, a}, {2.0, 0.5}, 0.1);
+  EXPECT_NEAR(p.x, 1.0 + r * (std::sin(b) - std::sin(a)), 1e-8);  // -0.0049990
+  EXPECT_NEAR(p.y, 2.0 - r * (std::cos(b) - std::cos(a)), 1e-8);  // +0.1999792
+  EXPECT_NEAR(p.theta, b, 1e-12);
+  // Forward Euler would put it at (1, 2.2): 5 mm outside the arc after one step.
+  EXPECT_GT(std::abs(p.x - 1.0), 4.9e-3);
+  // Straight: exactly v dt along the heading.
+  const Pose2D q = StepUnicycle({0.0, 0.0, 0.0}, {3.0, 0.0}, 0.1);
+  EXPECT_NEAR(q.x, 0.3, 1e-12);
+  EXPECT_EQ(q.y, 0.0);
 }
 
 TEST(MotionModelTest, AckermannStepByHand) {
   // Wheelbase 0.5 m, delta = atan(0.25) so tan(delta) = 0.25: yaw rate = v tan(delta) / L = 2 * 0.25 / 0.5
-  // = 1 rad/s; from the origin heading +x with dt 0.1: x = 0.2, y = 0, theta = 0.1.
+  // = 1 rad/s; from the origin heading +x with dt 0.1 along a circle of radius 2: x = 2 sin(0.1) =
+  // 0.199667, y = 2 (1 - cos(0.1)) = 0.009992, theta = 0.1.
   const MotionModel car = MotionModel::Ackermann(0.5, 0.6, 0.0);
   const Control u{2.0, std::atan(0.25)};
   EXPECT_NEAR(car.YawRate(u), 1.0, 1e-12);
   const Pose2D p = StepModel(car, {}, u, 0.1);
-  EXPECT_NEAR(p.x, 0.2, 1e-12);
-  EXPECT_NEAR(p.y, 0.0, 1e-12);
+  // The chord's length is short of the arc's by 0.2 phi^4 / 1920 = 1.0e-8 m (phi = 0.1).
+  EXPECT_NEAR(p.x, 2.0 * std::sin(0.1), 2e-8);
+  EXPECT_NEAR(p.y, 2.0 * (1.0 - std::cos(0.1)), 2e-8);
   EXPECT_NEAR(p.theta, 0.1, 1e-12);
   // Tightest radius L / tan(steer_max): 0.32 / tan(0.524) = 0.5540 m for the paper's car.
   EXPECT_NEAR(MotionModel::Ackermann(0.32, 0.524, 0.0).MinTurningRadius(), 0.32 / std::tan(0.524), 1e-12);
   EXPECT_EQ(MotionModel{}.MinTurningRadius(), 0.0);  // a differential drive turns in place
+}
+
+TEST(MotionModelTest, RolloutOfAFullLockTurnStaysOnTheCircle) {
+  // f1tenth at 3 m/s on full lock: radius R = 0.33 / tan(0.4189) = 0.741 m, a turn of 0.405 rad a step.
+  // Ten steps (more than a U-turn) from the origin heading +x: every state lies on the circle of radius R
+  // round (0, R), as the closed form says. Forward Euler put the last one 0.29 m (about v dt) off it.
+  const MotionModel car = MotionModel::Ackermann(0.33, 0.4189, 0.0);
+  const double radius = car.MinTurningRadius();
+  const int n = 10;
+  Eigen::ArrayXXf v = Eigen::ArrayXXf::Constant(1, n, 3.0f), s = Eigen::ArrayXXf::Constant(1, n, 0.4189f);
+  Eigen::ArrayXXf w(1, n), x(1, n), y(1, n), th(1, n);
+  YawRateBatch(car, v, s, 0, 1, w);
+  RolloutBatch({}, 0.1, v, w, 0, 1, x, y, th);
+  for (int t = 0; t < n; ++t) {
+    const double angle = 3.0 / radius * 0.1 * (t + 1);
+    EXPECT_NEAR(x(0, t), radius * std::sin(angle), 2e-4) << t;
+    EXPECT_NEAR(y(0, t), radius * (1.0 - std::cos(angle)), 2e-4) << t;
+  }
 }
 
 TEST(MotionModelTest, ClampVelocityLimits) {
@@ -147,7 +176,12 @@ TEST(MotionModelTest, BatchTouchesOnlyItsRows) {
   for (int i = 0; i < k; ++i) {
     const bool inside = i >= 2 && i < 5;
     EXPECT_EQ(v(i, 0), inside ? 2.0f : 5.0f);
-    EXPECT_EQ(x(i, 0), inside ? 0.2f : -7.0f);  // 2 m/s * 0.1 s along +x
+    // 2 m/s, 2 rad/s for 0.1 s: sin(0.2) along +x on the unit circle.
+    if (inside) {
+      EXPECT_NEAR(x(i, 0), std::sin(0.2), 1e-6);
+    } else {
+      EXPECT_EQ(x(i, 0), -7.0f);
+    }
   }
 }
 
@@ -246,8 +280,9 @@ TEST(MotionModelTest, StepAverageByHandAndAgainstTheFinePlant) {
   EXPECT_NEAR(StepAverageTwist(car, {2.0, 0.0}, {2.951, 0.0}, 0.1).v, 2.4755, 1e-5);
   // The fine plant (1 ms steps) over one 0.1 s step turns as much as the averaged step predicts (within
   // 2 mrad: the mean of tan over the ramp is not tan of the mean), where the unaveraged command would
-  // predict 2 * tan(0.32) / 0.33 * 0.1 = 0.201 rad against the plant's ~0.097. (Euler's y, 0 after one
-  // step from heading 0, is the planner's discretisation, not the averaging.)
+  // predict 2 * tan(0.32) / 0.33 * 0.1 = 0.201 rad against the plant's ~0.097. The plant's steering ramps
+  // over the whole step, so its turn comes late: y = v theta T / 3 = 6.5 mm for a yaw growing linearly,
+  // against the averaged chord's v T sin(theta / 2) = 9.7 mm (forward Euler: 0).
   Plant robot(car, 0.0);
   robot.Reset({}, {2.0, 0.0});
   robot.Command({2.0, 0.32});
@@ -255,6 +290,7 @@ TEST(MotionModelTest, StepAverageByHandAndAgainstTheFinePlant) {
   const Pose2D coarse = StepUnicycle({}, full, 0.1);
   EXPECT_NEAR(robot.pose().theta, coarse.theta, 2e-3);
   EXPECT_NEAR(robot.pose().x, coarse.x, 2e-3);
+  EXPECT_NEAR(robot.pose().y, coarse.y, 4e-3);
   // The batch form against the scalar one.
   const int k = 5, n = 4;
   Eigen::ArrayXXf v(k, n), st(k, n), va(k, n), w(k, n);

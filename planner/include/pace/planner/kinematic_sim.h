@@ -4,7 +4,8 @@
 // occupied cell's square (exact disc-square test, independent of the costmap's inflation). The world is
 // static and fully given as one grid, which also serves as the planner's map: the planner's frame is the
 // grid's frame and the robot's pose in it is passed every period (the "pose relative to the grid" form
-// of the planner API). Each control period the command is held and integrated in `substeps` Euler steps.
+// of the planner API). Each control period the command is held and integrated in `substeps` steps
+// (StepUnicycle).
 //
 //   pace::planner::ClosedLoopConfig sim;                    // 0.1 s period, 30 s budget
 //   auto run = pace::planner::RunClosedLoop(*planner, costmap, world, 0.3, start, {}, goals, sim);
@@ -37,7 +38,7 @@ bool DiscCollides(const OccupancyGrid& world, double x, double y, double radius)
 
 struct ClosedLoopConfig {
   double control_period_s = 0.1;  // time each command is held
-  int substeps = 10;              // Euler steps of the simulation per period
+  int substeps = 10;              // integration steps of the simulation per period
   double max_time_s = 30.0;       // the run stops (not reached) after this
   double goal_tolerance_m = 0.3;  // reached when within this of the final goal (G2, else G1)
   double stop_speed_mps = 0.05;   // a run also ends when the commanded |v| stays below this ...

@@ -12,7 +12,7 @@
 //      nominal sequence U itself (noise-free), the next rows the recovery rollouts
 //      (PlannerConfig::recovery_rollouts, pace/planner/recovery.h: turn in place or at full lock, back
 //      up, or stop), the rest U + du with du normal-log-normal (pace/planner/noise.h); every sampled
-//      sequence is clamped to the model's limits and rolled out by forward Euler.
+//      sequence is clamped to the model's limits and rolled out along each step's arc chord.
 //   2. Cost S_k per rollout: CostPipeline::Score on the batch (pace/planner/cost_terms.h).
 //   3. Weights w_k = exp(-(S_k - min S) / lambda) / sum_j exp(-(S_j - min S) / lambda).
 //   4. U <- sum_k w_k V_k, with V_k the clamped sampled sequence U + du_k (clamping first keeps the update

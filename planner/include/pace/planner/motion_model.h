@@ -2,12 +2,18 @@
 //
 // Two kinds, each in its own control space (channel 0 is always the signed speed v, m/s):
 //   kDiffDrive  differential drive (unicycle): channel 1 is the yaw rate omega, rad/s; it can turn in place.
-//               x' = x + v cos(theta) dt,  y' = y + v sin(theta) dt,  theta' = theta + omega dt.
+//               theta' = theta + omega dt, and the position moves along the chord of that arc (below).
 //   kAckermann  kinematic bicycle with the reference point on the rear axle: channel 1 is the front-wheel
 //               steering angle delta, rad; yaw rate = v tan(delta) / wheelbase, so it cannot turn in place
 //               and its tightest turning radius is wheelbase / tan(steer_max).
-// Both integrate by forward Euler at dt (the planner's step; the simulated robot, plant.h, integrates the
-// same equations at a finer step with its own actuation).
+// Both integrate a step of constant (v, omega) along its arc's chord (the planner's step is dt; the
+// simulated robot, plant.h, integrates the same equations at a finer step with its own actuation):
+//   phi = omega dt,  x' = x + v dt s(phi) cos(theta + phi / 2),  y' = y + v dt s(phi) sin(theta + phi / 2),
+//   s(phi) = max(0, 1 - phi^2 / 24), the series of sin(phi / 2) / (phi / 2) to fourth order.
+// The chord's direction is exact; its length is exact to 5e-4 relative for |phi| <= 1 rad. Forward Euler
+// (x' = x + v cos(theta) dt) moves along the step's first heading instead: the rollout lags the robot by
+// half a step's turn, so after a turn it places the robot up to one step's length (0.3 m at 3 m/s) wide of
+// where it is, on the outside; a car planned round a wall tip that way cuts inside its plan.
 // Limits, applied per step between consecutive commands (as Nav2's MPPI constrains its controls):
 //   v in [v_min, v_max]; v_min < 0 allows reversing, v_min > 0 is a robot that cannot stop (the authors'
 //     simulated car runs at 0.5 .. v_max m/s);
@@ -90,10 +96,10 @@ inline bool SpeedsUp(T from, T to) {
   return (std::abs(to) > std::abs(from)) & ((to >= T(0)) == (from >= T(0)));
 }
 
-// One forward-Euler step of the model.
+// One step of the model along the arc's chord (the header comment).
 Pose2D StepModel(const MotionModel& model, const Pose2D& pose, const Control& u, double dt);
-// One forward-Euler step of the unicycle (kDiffDrive): x += v cos(theta) dt, y += v sin(theta) dt,
-// theta += omega dt.
+// One step of the unicycle (kDiffDrive) along the arc's chord: with phi = omega dt, x += v dt s(phi)
+// cos(theta + phi / 2), y += v dt s(phi) sin(theta + phi / 2), theta += phi (the header comment).
 Pose2D StepUnicycle(const Pose2D& pose, const Twist2D& u, double dt);
 
 // `u` clamped to the velocity limits and, where set, to the rate limits relative to `previous`.

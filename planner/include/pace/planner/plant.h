@@ -37,7 +37,7 @@ class Plant {
   void Reset(const Pose2D& pose, const Control& actual);
   // Gives a command now (in the model's control space); it acts from now + actuation delay.
   void Command(const Control& u);
-  // Integrates h seconds: actuators first, then one Euler step of the pose with the actual control.
+  // Integrates h seconds: actuators first, then one step of the pose with the actual control (StepUnicycle).
   void Advance(double h);
 
   const Pose2D& pose() const { return pose_; }
