@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -65,6 +66,41 @@ TEST(MotionModelTest, RolloutOfAFullLockTurnStaysOnTheCircle) {
     EXPECT_NEAR(x(0, t), radius * std::sin(angle), 2e-4) << t;
     EXPECT_NEAR(y(0, t), radius * (1.0 - std::cos(angle)), 2e-4) << t;
   }
+}
+
+TEST(MotionModelTest, RolloutPredictsTheFinePlantThroughATurn) {
+  // What the planner predicts against what the simulated robot does: f1tenth at 3 m/s steers from straight
+  // to full lock (at its 3.2 rad/s rate limit, 0.13 s) and holds it for 1 s, a turn of about 3.7 rad. The
+  // batch rollout (clamp, step averages, arc chords at 0.1 s) against the plant at 1 ms steps. The
+  // remaining gap is the step average's (the mean of tan over the ramp is not tan of the mean) and the
+  // chord's length: 0.012 m at worst (measured). Forward Euler on the same step averages lags by half a
+  // step's turn (0.2 rad) and ends about one step's length off, 0.3 m (measured 0.305 m).
+  MotionModel car = MotionModel::Ackermann(0.33, 0.4189, 3.2);
+  car.v_min_mps = -3.0;
+  car.v_max_mps = 3.0;
+  car.accel_max_mps2 = car.decel_max_mps2 = 9.51;
+  const int n = 10;
+  Eigen::ArrayXXf v = Eigen::ArrayXXf::Constant(1, n, 3.0f), s = Eigen::ArrayXXf::Constant(1, n, 0.4189f);
+  Eigen::ArrayXXf va(1, n), w(1, n), x(1, n), y(1, n), th(1, n);
+  const Control previous{3.0, 0.0};
+  ClampBatch(car, previous, 0.1, 0, 1, v, s);
+  StepAverageBatch(car, previous, 0.1, v, s, 0, 1, va, w);
+  RolloutBatch({}, 0.1, va, w, 0, 1, x, y, th);
+  Plant robot(car, 0.0);
+  robot.Reset({}, previous);
+  Pose2D euler;
+  double worst = 0.0, worst_euler = 0.0;
+  for (int t = 0; t < n; ++t) {
+    robot.Command({v(0, t), s(0, t)});
+    for (int i = 0; i < 100; ++i) robot.Advance(0.001);
+    euler = {euler.x + va(0, t) * std::cos(euler.theta) * 0.1,
+             euler.y + va(0, t) * std::sin(euler.theta) * 0.1, euler.theta + w(0, t) * 0.1};
+    const Pose2D& p = robot.pose();
+    worst = std::max(worst, std::hypot(x(0, t) - p.x, y(0, t) - p.y));
+    worst_euler = std::max(worst_euler, std::hypot(euler.x - p.x, euler.y - p.y));
+  }
+  EXPECT_LT(worst, 0.02);
+  EXPECT_GT(worst_euler, 0.2);
 }
 
 TEST(MotionModelTest, ClampVelocityLimits) {
