@@ -293,33 +293,43 @@ void StepAverageBatch(const MotionModel& model, const Control& previous, double 
 }
 
 namespace {
-// One step along the arc's chord (StepUnicycle) for n rows; the columns are distinct, which __restrict
-// tells the vectoriser. Always inlined, so that each clone of RolloutBatch vectorises it at its own width.
-__attribute__((always_inline)) inline void StepColumn(int n, float dt, const float* __restrict th_prev, const float* __restrict x_prev,
-                const float* __restrict y_prev, const float* __restrict v, const float* __restrict w,
-                float* __restrict x, float* __restrict y, float* __restrict th) {
+// The position change of one step along the arc's chord (StepUnicycle), from heading th.
+__attribute__((always_inline)) inline void ChordStep(float th, float v, float w, float dt, float* dx,
+                                                     float* dy) {
+  const float phi = dt * w;
+  float s, c;
+  internal::FastSinCos(th + 0.5f * phi, &s, &c);
+  const float chord = dt * v * std::max(0.0f, 1.0f - phi * phi * (1.0f / 24.0f));
+  *dx = chord * c;
+  *dy = chord * s;
+}
+// One step for n rows; the columns are distinct, which __restrict tells the vectoriser. Always inlined, so
+// that each clone of RolloutBatch vectorises it at its own width.
+__attribute__((always_inline)) inline void StepColumn(int n, float dt, const float* __restrict th_prev,
+                                                      const float* __restrict x_prev,
+                                                      const float* __restrict y_prev,
+                                                      const float* __restrict v, const float* __restrict w,
+                                                      float* __restrict x, float* __restrict y,
+                                                      float* __restrict th) {
   for (int i = 0; i < n; ++i) {
-    const float phi = dt * w[i];
-    float s, c;
-    internal::FastSinCos(th_prev[i] + 0.5f * phi, &s, &c);
-    const float chord = dt * v[i] * std::max(0.0f, 1.0f - phi * phi * (1.0f / 24.0f));
-    x[i] = x_prev[i] + chord * c;
-    y[i] = y_prev[i] + chord * s;
-    th[i] = th_prev[i] + phi;
+    float dx, dy;
+    ChordStep(th_prev[i], v[i], w[i], dt, &dx, &dy);
+    x[i] = x_prev[i] + dx;
+    y[i] = y_prev[i] + dy;
+    th[i] = th_prev[i] + dt * w[i];
   }
 }
 // Column 0: every row starts from the same pose.
-__attribute__((always_inline)) inline void StepFirstColumn(int n, float dt, float x0, float y0, float th0, const float* __restrict v,
-                     const float* __restrict w, float* __restrict x, float* __restrict y,
-                     float* __restrict th) {
+__attribute__((always_inline)) inline void StepFirstColumn(int n, float dt, float x0, float y0, float th0,
+                                                           const float* __restrict v,
+                                                           const float* __restrict w, float* __restrict x,
+                                                           float* __restrict y, float* __restrict th) {
   for (int i = 0; i < n; ++i) {
-    const float phi = dt * w[i];
-    float s, c;
-    internal::FastSinCos(th0 + 0.5f * phi, &s, &c);
-    const float chord = dt * v[i] * std::max(0.0f, 1.0f - phi * phi * (1.0f / 24.0f));
-    x[i] = x0 + chord * c;
-    y[i] = y0 + chord * s;
-    th[i] = th0 + phi;
+    float dx, dy;
+    ChordStep(th0, v[i], w[i], dt, &dx, &dy);
+    x[i] = x0 + dx;
+    y[i] = y0 + dy;
+    th[i] = th0 + dt * w[i];
   }
 }
 }  // namespace
