@@ -293,18 +293,10 @@ void StepAverageBatch(const MotionModel& model, const Control& previous, double 
 }
 
 namespace {
-// The position change of one step along the arc's chord (StepUnicycle), from heading th.
-__attribute__((always_inline)) inline void ChordStep(float th, float v, float w, float dt, float* dx,
-                                                     float* dy) {
-  const float phi = dt * w;
-  float s, c;
-  internal::FastSinCos(th + 0.5f * phi, &s, &c);
-  const float chord = dt * v * std::max(0.0f, 1.0f - phi * phi * (1.0f / 24.0f));
-  *dx = chord * c;
-  *dy = chord * s;
-}
-// One step for n rows; the columns are distinct, which __restrict tells the vectoriser. Always inlined, so
-// that each clone of RolloutBatch vectorises it at its own width.
+// One step along the arc's chord (StepUnicycle) for n rows; the columns are distinct, which __restrict
+// tells the vectoriser. kFromStart: column 0, every row starting from the one pose in x_prev[0], y_prev[0],
+// th_prev[0]. Always inlined, so that each clone of RolloutBatch vectorises it at its own width.
+template <bool kFromStart>
 __attribute__((always_inline)) inline void StepColumn(int n, float dt, const float* __restrict th_prev,
                                                       const float* __restrict x_prev,
                                                       const float* __restrict y_prev,
@@ -312,24 +304,14 @@ __attribute__((always_inline)) inline void StepColumn(int n, float dt, const flo
                                                       float* __restrict x, float* __restrict y,
                                                       float* __restrict th) {
   for (int i = 0; i < n; ++i) {
-    float dx, dy;
-    ChordStep(th_prev[i], v[i], w[i], dt, &dx, &dy);
-    x[i] = x_prev[i] + dx;
-    y[i] = y_prev[i] + dy;
-    th[i] = th_prev[i] + dt * w[i];
-  }
-}
-// Column 0: every row starts from the same pose.
-__attribute__((always_inline)) inline void StepFirstColumn(int n, float dt, float x0, float y0, float th0,
-                                                           const float* __restrict v,
-                                                           const float* __restrict w, float* __restrict x,
-                                                           float* __restrict y, float* __restrict th) {
-  for (int i = 0; i < n; ++i) {
-    float dx, dy;
-    ChordStep(th0, v[i], w[i], dt, &dx, &dy);
-    x[i] = x0 + dx;
-    y[i] = y0 + dy;
-    th[i] = th0 + dt * w[i];
+    const int j = kFromStart ? 0 : i;
+    const float phi = dt * w[i];
+    float s, c;
+    internal::FastSinCos(th_prev[j] + 0.5f * phi, &s, &c);
+    const float chord = dt * v[i] * std::max(0.0f, 1.0f - phi * phi * (1.0f / 24.0f));
+    x[i] = x_prev[j] + chord * c;
+    y[i] = y_prev[j] + chord * s;
+    th[i] = th_prev[j] + phi;
   }
 }
 }  // namespace
@@ -341,14 +323,15 @@ void RolloutBatch(const Pose2D& start, double dt, const Eigen::ArrayXXf& v, cons
   const float fdt = static_cast<float>(dt);
   const Eigen::Index steps = v.cols();
   if (steps == 0 || n <= 0) return;
-  StepFirstColumn(n, fdt, static_cast<float>(start.x), static_cast<float>(start.y),
-                  static_cast<float>(start.theta), v.data() + k0, omega.data() + k0, x.data() + k0,
-                  y.data() + k0, theta.data() + k0);
+  const float x0 = static_cast<float>(start.x), y0 = static_cast<float>(start.y),
+              th0 = static_cast<float>(start.theta);
+  StepColumn<true>(n, fdt, &th0, &x0, &y0, v.data() + k0, omega.data() + k0, x.data() + k0, y.data() + k0,
+                   theta.data() + k0);
   const Eigen::Index rows = v.rows();
   for (Eigen::Index t = 1; t < steps; ++t) {
     const Eigen::Index prev = (t - 1) * rows + k0, now = t * rows + k0;
-    StepColumn(n, fdt, theta.data() + prev, x.data() + prev, y.data() + prev, v.data() + now,
-               omega.data() + now, x.data() + now, y.data() + now, theta.data() + now);
+    StepColumn<false>(n, fdt, theta.data() + prev, x.data() + prev, y.data() + prev, v.data() + now,
+                      omega.data() + now, x.data() + now, y.data() + now, theta.data() + now);
   }
 }
 
