@@ -243,13 +243,15 @@ def decay_conflict(step, old, new):
 def resolve_decay_steps(spec, total_steps):
     """--lr-decay-steps: a number of steps, or a share of the run's steps written "P%" (rounded down)."""
     text = str(spec).strip()
+    share = text.endswith("%")
     try:
-        n = int(total_steps * float(text[:-1]) / 100.0) if text.endswith("%") else int(text)
+        value = float(text[:-1]) if share else int(text)
     except ValueError:
-        raise ValueError(f"--lr-decay-steps {spec}: a number of steps or a percentage of the run, e.g. 1200 or 20%")
-    if n < 0 or (text.endswith("%") and not 0.0 <= float(text[:-1]) <= 100.0):
-        raise ValueError(f"--lr-decay-steps {spec}: 0 or more steps, at most 100%")
-    return n
+        value = math.nan
+    if not (0.0 <= value <= (100.0 if share else math.inf)):  # also refuses nan
+        raise ValueError(f"--lr-decay-steps {spec}: 0 or more steps or a percentage of the run up to 100%, "
+                         "e.g. 1200 or 20%")
+    return int(total_steps * value / 100.0) if share else int(value)
 
 
 def run_total_steps(args, train_samples):
@@ -344,6 +346,8 @@ def main(argv=None):
         model.subgoal_net.output_conv().bias.fill_(-4.0)
     opt = torch.optim.Adam(model.parameters(), lr=args.lr)
 
+    total_steps = run_total_steps(args, len(train))
+    decay_steps = resolve_decay_steps(args.lr_decay_steps, total_steps)
     ckpt_path = os.path.join(args.out, "checkpoint.pt")
     state = {"step": 0, "epoch": 0, "pos": 0, "best_val": math.inf}
     if os.path.exists(ckpt_path):
@@ -362,9 +366,7 @@ def main(argv=None):
         model.load_state_dict(ck["model"])
         opt.load_state_dict(ck["optimizer"])
         state = ck["state"]
-        total = run_total_steps(args, len(train))
-        why = decay_conflict(state["step"], tuple(state.get("lr_schedule", (0, 0))),
-                             (total, resolve_decay_steps(args.lr_decay_steps, total)))
+        why = decay_conflict(state["step"], tuple(state.get("lr_schedule", (0, 0))), (total_steps, decay_steps))
         if why:
             sys.exit(f"{ckpt_path}: {why}")
         print(f"resumed at step {state['step']} (epoch {state['epoch']}, position {state['pos']})", flush=True)
@@ -387,8 +389,6 @@ def main(argv=None):
     metrics_path = os.path.join(args.out, "metrics.csv")
     curves_path = os.path.join(args.out, "curves.csv")
     curve_steps = trim_curves(curves_path, state["step"])
-    total_steps = run_total_steps(args, len(train))
-    decay_steps = resolve_decay_steps(args.lr_decay_steps, total_steps)
     state["lr_schedule"] = (total_steps, decay_steps)
     model.train()
     t0, done_since = time.time(), 0
