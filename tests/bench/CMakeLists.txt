@@ -13,7 +13,13 @@ if(PACE_BUILD_BENCH)
   endif()
 endif()
 
-# bench/nav/compare_runs.py (standard library only): its exact McNemar p against hand-computed values.
+# bench/nav/compare_runs.py (standard library only): its exact McNemar p and driven-distance ratio against
+# hand-computed values.
 add_test(NAME python.compare_runs
          COMMAND ${PACE_PYTHON} -m unittest -v tests.bench.test_compare_runs
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+
+# bench/nav/trace_summary.py (standard library only): the shares of a hand-made trace.
+add_test(NAME python.trace_summary
+         COMMAND ${PACE_PYTHON} -m unittest -v tests.bench.test_trace_summary
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})

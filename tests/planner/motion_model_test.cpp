@@ -53,7 +53,8 @@ TEST(MotionModelTest, AckermannStepByHand) {
 TEST(MotionModelTest, RolloutOfAFullLockTurnStaysOnTheCircle) {
   // f1tenth at 3 m/s on full lock: radius R = 0.33 / tan(0.4189) = 0.741 m, a turn of 0.405 rad a step.
   // Ten steps (more than a U-turn) from the origin heading +x: every state lies on the circle of radius R
-  // round (0, R), as the closed form says. Forward Euler put the last one 0.29 m (about v dt) off it.
+  // round (0, R), as the closed form says. Forward Euler ends about one step (v dt = 0.3 m) off it, as
+  // RolloutPredictsTheFinePlantThroughATurn measures.
   const MotionModel car = MotionModel::Ackermann(0.33, 0.4189, 0.0);
   const double radius = car.MinTurningRadius();
   const int n = 10;
