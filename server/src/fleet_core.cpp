@@ -28,6 +28,7 @@ void FleetEffects::Append(FleetEffects&& o) {
   move_all(audit, o.audit);
   move_all(events, o.events);
   move_all(calls, o.calls);
+  store_before_calls = store_before_calls || o.store_before_calls;
   move_all(released, o.released);
 }
 
@@ -245,6 +246,7 @@ FleetEffects FleetCore::Observe(const std::string& robot_id, const RobotTelemetr
     // The first mark of a note issued where the odometry was unknown is stored at once: a replica that
     // takes the robot over ages the note from it (a later store may not be written before a crash).
     if (unmarked && n.note.revision == revision) Changed(&n.note, &fx);
+    if (unmarked) fx.store_before_calls = true;
   }
   if (push) PushLocked(*r, &fx);
   for (const Note& n : r->notes) {
@@ -494,6 +496,7 @@ FleetEffects FleetCore::Adopt(const std::string& robot_id, std::vector<TrackedNo
     if (!adopted->odometry_mark_m && r->odometry_m) {
       adopted->odometry_mark_m = r->odometry_m;
       Changed(adopted, &fx);
+      fx.store_before_calls = true;
     }
   }
   if (changed) {

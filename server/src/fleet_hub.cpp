@@ -65,6 +65,13 @@ void FleetHub::Run(FleetEffects fx) {
   for (LinkCall& c : fx.calls) {
     if (c.kind == LinkCall::Kind::kEmergencyStop || c.kind == LinkCall::Kind::kClose) Call(c);
   }
+  if (fx.store_before_calls) {
+    // A first odometry mark is written before the robot hears more (FleetEffects): the write-behind queue
+    // could still hold it when the process dies, and the next holder would age the note from too late.
+    // A failed write is logged as any other; the note is still delivered.
+    WriteNow(fx.notes, {}, {});
+    fx.notes.clear();
+  }
   Write(std::move(fx.notes), std::move(fx.estops), std::move(fx.audit));
   if (events_ != nullptr) {
     for (const FleetEvent& e : fx.events) events_->Publish(e);

@@ -404,8 +404,9 @@ TEST(FleetCoreTest, ThePendingLimitCountsTheLedgersNotesOnce) {
 // of its issue: reserved at 112 m (after an observation at 112), observed at 115 m: 3 m travelled.
 // A note sent through a replica that does not hold the robot is reserved without an odometry mark (that
 // replica has no telemetry). The holder marks it with the odometry it knows when it adopts the note, or at
-// the robot's first observation, and stores that mark at once: a later failover ages the note from it even
-// when the holder's newer travel was not yet written.
+// the robot's first observation, and stores that mark before the robot is told more (store_before_calls:
+// FleetHub writes it synchronously, not through its write-behind queue): a later failover ages the note from
+// it even when the holder's newer travel was not yet written.
 TEST(FleetCoreTest, ANoteAdoptedWithoutAMarkIsMarkedAndStoredByItsHolder) {
   Log log;
   FleetCore core({true, 8, 250.0}, {"r1", "r2"});
@@ -423,8 +424,9 @@ TEST(FleetCoreTest, ANoteAdoptedWithoutAMarkIsMarkedAndStoredByItsHolder) {
   ASSERT_EQ(fx.notes.size(), 1u) << "the mark is stored";
   EXPECT_EQ(fx.notes[0].odometry_mark_m, 7.0);
   EXPECT_EQ(fx.notes[0].revision, revision + 1);
+  EXPECT_TRUE(fx.store_before_calls);
   t.odometry_m = 10.0;
-  core.Observe("r1", t, 2, &supervisor);
+  EXPECT_FALSE(core.Observe("r1", t, 2, &supervisor).store_before_calls) << "already marked";
   EXPECT_DOUBLE_EQ(core.Find("r1")->instructions[0].remaining_m, 17.0);  // 20 - (10 - 7)
 
   // r2 has not reported yet: no mark to give; its first observation gives it, credits no travel, and
@@ -436,10 +438,13 @@ TEST(FleetCoreTest, ANoteAdoptedWithoutAMarkIsMarkedAndStoredByItsHolder) {
   fx = core.Observe("r2", t, 3, &supervisor);
   ASSERT_EQ(fx.notes.size(), 1u);
   EXPECT_EQ(fx.notes[0].odometry_mark_m, 50.0);
+  EXPECT_TRUE(fx.store_before_calls);
   EXPECT_DOUBLE_EQ(core.Find("r2")->instructions[0].remaining_m, 20.0);
   // A marked note is not stored again for travel that changes nothing.
   t.odometry_m = 50.5;
-  EXPECT_TRUE(core.Observe("r2", t, 4, &supervisor).notes.empty());
+  fx = core.Observe("r2", t, 4, &supervisor);
+  EXPECT_TRUE(fx.notes.empty());
+  EXPECT_FALSE(fx.store_before_calls);
 }
 
 // A robot's odometry is forgotten when its stream goes: it may drive elsewhere (another replica, offline)

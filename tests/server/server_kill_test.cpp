@@ -407,7 +407,8 @@ TEST(ServerKillTest, ReplicasSharingRedisDeliverNotesAndStopsWhereverTheRobotIs)
   std::sort(ids.begin(), ids.end());
   EXPECT_EQ(ids, (std::vector<std::string>{"through-a", "through-b"})) << "each note once";
   // Aged by the robot's odometry across the failover: 40 - 32 - (38.5 - 34.5) = 4 m remain (short), not
-  // the 8 m A last stored.
+  // the 8 m A last stored. Were the kill to cut A's write of the travel short, the mark A stored before
+  // delivering gives the same: 40 - 0 - (38.5 - 2.5) = 4 m.
   ASSERT_TRUE(back.Write(Observation(1, 38.5)));
   EXPECT_TRUE(back.WaitFor([](const v1::FleetMessage& m) { return HasRemaining(m, 2, 4.0); }))
       << "the notes did not age by the odometry driven since A stored them; lists seen: " << [&] {

@@ -96,6 +96,9 @@ struct FleetEffects {
   std::vector<FleetEvent> events;                           // to every watcher
   std::vector<LinkCall> calls;                              // on robot links
   std::vector<std::shared_ptr<const void>> released;        // references dropped after the lock
+  // `notes` holds a note's first odometry mark: they are stored before the robot is told anything more,
+  // since a replica that takes the robot over after a crash can age a note only from a stored mark.
+  bool store_before_calls = false;
 
   void Append(FleetEffects&& other);
   bool empty() const;
