@@ -60,6 +60,7 @@ std::vector<RobotPreset> MakePresets() {
     p.name = "ideal-unicycle";
     p.model = MotionModel::DiffDrive(2.0, 2.0);
     p.lethal_margin_cells = kLidarLethalMarginCells;  // the first version's, for comparison
+    p.horizon_steps = 0;                              // the first version's 10 s, likewise
     p.avoidable_after_steps = 0;
     p.source = "unlimited unicycle (v 0..max, |omega| <= 2 rad/s, instant changes), for comparison";
     out.push_back(p);

@@ -43,10 +43,15 @@ struct RobotPreset {
   // ideal-unicycle keeps half a cell, the first version's, so its tables stay comparable.
   double lethal_margin_cells = 1.0;
   double actuation_delay_s = 0.0;  // the simulated robot's command delay (plant.h)
-  int horizon_steps = 0;           // planner horizon at dt 0.1 (0: the planner's default, 100 = 10 s)
+  // Planner horizon at dt 0.1 (0: the planner's default, the paper's 100 = 10 s). 4 s for every preset but
+  // ideal-unicycle (the first version's 10 s, for comparison): 4 s at 3 m/s is the 12 m half-width of the
+  // Level-1 map, and a 10 s rollout, 30 m long, nearly always meets a wall somewhere, which made the update
+  // prefer slow rollouts. Measured on 200 paired episodes a cell, f1tenth 3 m/s: 6.6% faster with Level-1
+  // alone, 9.0% with ground truth, success unchanged or up (planner/README.md, "Robot presets").
+  int horizon_steps = 40;
   // PlannerConfig::stall_free_horizon_steps: 1 s for a robot that can stop, turn in place or reverse (its
   // recovery rows get it out); the whole horizon for a car that can do none of these (paper-car), whose
-  // only way out of a spot where every 10 s rollout meets a wall is stall recovery's short collision
+  // only way out of a spot where every rollout meets a wall is stall recovery's short collision
   // horizon (planner/README.md, "Stall recovery").
   int stall_free_horizon_steps = 10;
   // PlannerConfig::cost.avoidable_after_steps: a collision the robot can still brake out of after 2 s ends
