@@ -65,14 +65,17 @@ BENCHMARK(BM_LogMppiIteration)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-// One Plan() call per robot preset at 1024 x 100 on one thread: BM_LogMppiPreset/<preset index>, index into
-// RobotPresets() (0 paper-car, 1 f1tenth, 2 diff-drive, 3 ideal-unicycle), top speed 3 m/s. The car
-// models add the yaw-rate (tan) pass and, with rate limits, the step averages (motion_model.h); the
-// braking term runs for every preset with a deceleration limit.
-void BM_LogMppiPreset(benchmark::State& state) {
+// One Plan() call per robot preset on one thread, top speed 3 m/s: BM_LogMppiPreset/<preset index> at
+// 1024 x 100 (the target's size, whatever the preset's horizon), BM_LogMppiPresetShipped/<preset index> at
+// the preset's own horizon (40 steps but for ideal-unicycle's 100; presets.h). Index into RobotPresets()
+// (0 paper-car, 1 f1tenth, 2 diff-drive, 3 ideal-unicycle). The car models add the yaw-rate (tan) pass and,
+// with rate limits, the step averages (motion_model.h); the braking term runs for every preset with a
+// deceleration limit.
+void PlanPreset(benchmark::State& state, bool shipped_horizon) {
   const RobotPreset& preset = RobotPresets().at(static_cast<size_t>(state.range(0)));
   PlannerConfig cfg;
   preset.ApplyTo(cfg, 3.0);
+  if (!shipped_horizon) cfg.horizon_steps = 100;
   auto planner = LogMppiPlanner::Create(cfg);
   if (!planner.ok()) {
     state.SkipWithError(planner.status().ToString().c_str());
@@ -89,7 +92,10 @@ void BM_LogMppiPreset(benchmark::State& state) {
     if (!s.ok()) state.SkipWithError(s.ToString().c_str());
   }
 }
+void BM_LogMppiPreset(benchmark::State& state) { PlanPreset(state, /*shipped_horizon=*/false); }
+void BM_LogMppiPresetShipped(benchmark::State& state) { PlanPreset(state, /*shipped_horizon=*/true); }
 BENCHMARK(BM_LogMppiPreset)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LogMppiPresetShipped)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Geodesic goal field on the bench map: range(0) = downsample, range(1) = 1 for G1 only, 2 for G1 + G2.
 void BM_GoalField(benchmark::State& state) {
