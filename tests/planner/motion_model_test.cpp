@@ -269,6 +269,18 @@ TEST(RobotPresetTest, NamedPresetsCarryTheirSourcedLimits) {
     EXPECT_DOUBLE_EQ(FindRobotPreset(name)->lethal_margin_cells, 1.0) << name;
   }
   EXPECT_DOUBLE_EQ(FindRobotPreset("ideal-unicycle")->lethal_margin_cells, kLidarLethalMarginCells);
+  // Horizons the committed tables were measured with (bench/results/nav-horizon-4s): 4 s for the three
+  // realistic presets, the planner's (the paper's) 10 s for the first version's robot.
+  for (const char* name : {"paper-car", "f1tenth", "diff-drive"}) {
+    PlannerConfig c;
+    FindRobotPreset(name)->ApplyTo(c, 3.0);
+    EXPECT_EQ(c.horizon_steps, 40) << name;
+    EXPECT_TRUE(c.Validate().ok()) << name;  // stall recovery's 3 s fit inside it
+  }
+  PlannerConfig ideal;
+  FindRobotPreset("ideal-unicycle")->ApplyTo(ideal, 3.0);
+  EXPECT_EQ(ideal.horizon_steps, PlannerConfig{}.horizon_steps);
+  EXPECT_EQ(ideal.horizon_steps, 100);
   const StatusOr<RobotPreset> none = FindRobotPreset("tank");
   ASSERT_FALSE(none.ok());
   EXPECT_EQ(none.status().message(),
